@@ -1,0 +1,27 @@
+//! Polar→Cartesian front end (DESIGN §3): Oxford SDK
+//! `radar_polar_to_cartesian` semantics, driven by a fixed-point lookup table
+//! that lives in flash.
+//!
+//! - [`lut`]: the table's encoding (eight-fold symmetric, 8 bytes per entry)
+//!   and its builder, shared with `build.rs`.
+//! - [`builtin`]: tables generated at compile time for the grids the
+//!   presets use.
+//! - [`polar_to_cartesian`]: a whole scan at once.
+//! - [`StreamingConverter`]: one azimuth row at a time, same bits.
+
+pub mod builtin;
+mod convert;
+pub mod lut;
+mod report;
+mod rows;
+mod sample;
+mod stream;
+
+pub use convert::polar_to_cartesian;
+pub use lut::{LutEntry, PolarLut, COORD_FRAC_BITS};
+pub use report::{RowSet, TurnReport};
+pub use rows::{AzimuthRow, PolarScan, VALID_FLAG};
+pub use stream::{stream_row_buffer_len, Progress, StreamingConverter};
+
+#[cfg(test)]
+mod tests;
