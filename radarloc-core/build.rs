@@ -25,7 +25,12 @@ const GRIDS: &[(&str, u16, f64)] = &[
 ];
 
 fn main() {
-    for f in ["build.rs", "src/error.rs", "src/geometry.rs", "src/polar/lut.rs"] {
+    for f in [
+        "build.rs",
+        "src/error.rs",
+        "src/geometry.rs",
+        "src/polar/lut.rs",
+    ] {
         println!("cargo:rerun-if-changed={f}");
     }
     let geometry = ScanGeometry::CTS350X;

@@ -78,7 +78,10 @@ impl fmt::Display for Error {
                 write!(f, "buffer length {actual}, expected {expected}")
             }
             Error::LutCapacity { needed, capacity } => {
-                write!(f, "lookup table needs {needed} entries, storage holds {capacity}")
+                write!(
+                    f,
+                    "lookup table needs {needed} entries, storage holds {capacity}"
+                )
             }
             Error::LutUnrepresentable => {
                 f.write_str("sample coordinates not representable in the symmetric lookup table")

@@ -1,1 +1,13 @@
-//! host
+//! `radarloc-host`: the std half of RadarLoc for embedded targets.
+//!
+//! - [`oxford`]: Oxford Radar RobotCar dataset I/O (scan PNGs, timestamps,
+//!   INS/GPS/odometry CSVs, sequence folders).
+//! - [`cartesian`]: the plain f64 reference of the polar→Cartesian front end.
+//! - [`fixtures`]: the small deterministic scan generator behind `fixtures/`.
+//! - [`frontend`]: conversion through the core, and comparison with the reference.
+#![warn(missing_docs)]
+
+pub mod cartesian;
+pub mod fixtures;
+pub mod frontend;
+pub mod oxford;

@@ -26,7 +26,11 @@ pub fn polar_to_cartesian(
         for i in (0..IMAGES.len()).filter(|i| distinct & (1 << i) != 0) {
             let Some(s) = lut.sample(e, i) else { continue };
             let (lo, hi) = tap_rows(s.row, azimuths, crossover);
-            let value = bilinear(lo.and_then(|k| scan.power(k)), hi.and_then(|k| scan.power(k)), &s);
+            let value = bilinear(
+                lo.and_then(|k| scan.power(k)),
+                hi.and_then(|k| scan.power(k)),
+                &s,
+            );
             if let Some(px) = out.get_mut(s.index) {
                 *px = value;
             }

@@ -288,11 +288,13 @@ impl<'a> PolarLut<'a> {
         let v = image_coord_q5(&self.offsets, e, i, image)?;
         let parity = i32::from(self.grid.width % 2 == 0);
         let w1 = i32::from(self.grid.width) - 1;
-        let (xh, yh) = image.half_coords(2 * i32::from(e.a()) + parity, 2 * i32::from(e.b()) + parity);
+        let (xh, yh) =
+            image.half_coords(2 * i32::from(e.a()) + parity, 2 * i32::from(e.b()) + parity);
         // Row 0 is +x, column grows with +y; (W−1) ∓ h is even by construction.
         let row = (w1 - xh) / 2;
         let col = (w1 + yh) / 2;
-        let index = usize::try_from(row).ok()? * usize::from(self.grid.width) + usize::try_from(col).ok()?;
+        let index = usize::try_from(row).ok()? * usize::from(self.grid.width)
+            + usize::try_from(col).ok()?;
         Some(Sample {
             index,
             row: v >> COORD_FRAC_BITS,
@@ -353,7 +355,11 @@ fn check_monotone(offsets: &ImageOffsets, table: &[LutEntry]) -> Result<(), Erro
     for (i, image) in IMAGES.iter().enumerate() {
         let mut last = i32::MIN;
         for t in 0..table.len() {
-            let index = if image.ascending() { t } else { table.len() - 1 - t };
+            let index = if image.ascending() {
+                t
+            } else {
+                table.len() - 1 - t
+            };
             let e = table.get(index).ok_or(Error::LutUnrepresentable)?;
             let row = image_coord_q5(offsets, *e, i, image).ok_or(Error::LutUnrepresentable)?
                 >> COORD_FRAC_BITS;

@@ -72,11 +72,18 @@ pub struct TurnReport {
 impl TurnReport {
     /// Whether every row matched the nominal geometry, was valid and in time order.
     pub fn is_nominal(&self) -> bool {
-        self.encoder_mismatch.is_empty() && self.invalid.is_empty() && self.time_regression.is_empty()
+        self.encoder_mismatch.is_empty()
+            && self.invalid.is_empty()
+            && self.time_regression.is_empty()
     }
 
     /// Records row `index` of the turn.
-    pub(crate) fn record(&mut self, index: u16, row: &super::AzimuthRow<'_>, geometry: &ScanGeometry) {
+    pub(crate) fn record(
+        &mut self,
+        index: u16,
+        row: &super::AzimuthRow<'_>,
+        geometry: &ScanGeometry,
+    ) {
         if u32::from(row.encoder) != geometry.nominal_encoder(index) {
             self.encoder_mismatch.insert(index);
         }

@@ -31,10 +31,12 @@ impl<'a> AzimuthRow<'a> {
                 actual: raw.len(),
             });
         }
-        let (meta, power) = raw.split_at_checked(ROW_META_BYTES).ok_or(Error::RowLength {
-            expected: geometry.row_bytes(),
-            actual: raw.len(),
-        })?;
+        let (meta, power) = raw
+            .split_at_checked(ROW_META_BYTES)
+            .ok_or(Error::RowLength {
+                expected: geometry.row_bytes(),
+                actual: raw.len(),
+            })?;
         let mut ts = [0u8; 8];
         let mut enc = [0u8; 2];
         ts.copy_from_slice(meta.get(0..8).unwrap_or(&[0; 8]));

@@ -180,7 +180,9 @@ impl<'l, 'b> StreamingConverter<'l, 'b> {
                     *d = t;
                 }
             } else {
-                while let Some((e, s)) = self.next(image, i, t).filter(|(_, s)| s.row < i32::from(k)) {
+                while let Some((e, s)) =
+                    self.next(image, i, t).filter(|(_, s)| s.row < i32::from(k))
+                {
                     self.write(e, i, &s, k, current);
                     t += 1;
                 }

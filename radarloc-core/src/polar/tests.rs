@@ -54,7 +54,12 @@ fn streamed(lut: &PolarLut<'_>, data: &[u8], crossover: bool) -> (Vec<u8>, TurnR
 
 #[test]
 fn builtin_tables_equal_runtime_built_ones() {
-    for lut in [builtin::OXFORD_512_0_25, builtin::GRID_256_0_5, builtin::GRID_224_0_5, builtin::GRID_128_1_0] {
+    for lut in [
+        builtin::OXFORD_512_0_25,
+        builtin::GRID_256_0_5,
+        builtin::GRID_224_0_5,
+        builtin::GRID_128_1_0,
+    ] {
         let (storage, len) = build(*lut.geometry(), *lut.grid());
         assert_eq!(&storage[..len], lut.entries());
         let mut again = vec![LutEntry::ZERO; len];
@@ -68,7 +73,15 @@ fn builtin_tables_equal_runtime_built_ones() {
 
 #[test]
 fn every_pixel_is_written_exactly_once() {
-    for (w, r) in [(1u16, 1.0), (2, 1.0), (3, 0.7), (64, 0.5), (65, 0.5), (201, 2.0), (512, 0.2)] {
+    for (w, r) in [
+        (1u16, 1.0),
+        (2, 1.0),
+        (3, 0.7),
+        (64, 0.5),
+        (65, 0.5),
+        (201, 2.0),
+        (512, 0.2),
+    ] {
         let grid = CartesianGrid::new(w, r);
         let (mut storage, len) = build(ScanGeometry::CTS350X, grid);
         let lut = PolarLut::build(ScanGeometry::CTS350X, grid, &mut storage).unwrap();
@@ -93,7 +106,14 @@ fn every_pixel_is_written_exactly_once() {
 fn streaming_equals_whole_scan_bit_for_bit() {
     let g = ScanGeometry::CTS350X;
     let data = scan_bytes(&g, 7);
-    for (w, r) in [(64u16, 0.5), (65, 0.5), (127, 1.3), (256, 0.5), (3, 0.05), (512, 0.4)] {
+    for (w, r) in [
+        (64u16, 0.5),
+        (65, 0.5),
+        (127, 1.3),
+        (256, 0.5),
+        (3, 0.05),
+        (512, 0.4),
+    ] {
         let grid = CartesianGrid::new(w, r);
         let (mut storage, _) = build(g, grid);
         let lut = PolarLut::build(g, grid, &mut storage).unwrap();
@@ -162,13 +182,19 @@ fn bad_buffers_and_geometries_are_typed_errors() {
     let data = scan_bytes(&g, 1);
     assert_eq!(
         PolarScan::new_checked(&data[1..], g).unwrap_err(),
-        Error::ScanLength { expected: g.scan_bytes(), actual: g.scan_bytes() - 1 }
+        Error::ScanLength {
+            expected: g.scan_bytes(),
+            actual: g.scan_bytes() - 1
+        }
     );
     let scan = PolarScan::new_checked(&data, g).unwrap();
     let mut small = vec![0; 10];
     assert_eq!(
         polar_to_cartesian(&lut, &scan, false, &mut small).unwrap_err(),
-        Error::BufferLength { expected: 128 * 128, actual: 10 }
+        Error::BufferLength {
+            expected: 128 * 128,
+            actual: 10
+        }
     );
     let mut rows = vec![0; 3];
     let mut out = vec![0; 128 * 128];
@@ -180,24 +206,52 @@ fn bad_buffers_and_geometries_are_typed_errors() {
     let mut conv = StreamingConverter::new(lut, false, &mut rows, &mut out).unwrap();
     assert_eq!(
         conv.push_raw(&data[..g.row_bytes() - 1]).unwrap_err(),
-        Error::RowLength { expected: g.row_bytes(), actual: g.row_bytes() - 1 }
+        Error::RowLength {
+            expected: g.row_bytes(),
+            actual: g.row_bytes() - 1
+        }
     );
     let short = [0u8; 10];
-    let row = AzimuthRow { timestamp_us: 0, encoder: 13, valid: true, power: &short };
+    let row = AzimuthRow {
+        timestamp_us: 0,
+        encoder: 13,
+        valid: true,
+        power: &short,
+    };
     assert!(matches!(conv.push(row), Err(Error::RowLength { .. })));
     assert_eq!(conv.received(), 0);
 
     let mut storage = vec![LutEntry::ZERO; 4];
     assert_eq!(
         PolarLut::build(g, CartesianGrid::new(16, 1.0), &mut storage).unwrap_err(),
-        Error::LutCapacity { needed: 36, capacity: 4 }
+        Error::LutCapacity {
+            needed: 36,
+            capacity: 4
+        }
     );
-    for grid in [CartesianGrid::new(0, 1.0), CartesianGrid::new(513, 1.0), CartesianGrid::new(8, -1.0), CartesianGrid::new(8, f64::NAN)] {
-        assert_eq!(PolarLut::build(g, grid, &mut storage).unwrap_err(), Error::InvalidGrid);
+    for grid in [
+        CartesianGrid::new(0, 1.0),
+        CartesianGrid::new(513, 1.0),
+        CartesianGrid::new(8, -1.0),
+        CartesianGrid::new(8, f64::NAN),
+    ] {
+        assert_eq!(
+            PolarLut::build(g, grid, &mut storage).unwrap_err(),
+            Error::InvalidGrid
+        );
     }
-    let bad = ScanGeometry { encoder_step: 15, ..g };
-    assert_eq!(PolarLut::build(bad, CartesianGrid::new(4, 1.0), &mut storage).unwrap_err(), Error::InvalidScanGeometry);
-    let other = ScanGeometry { range_bins: 100, ..g };
+    let bad = ScanGeometry {
+        encoder_step: 15,
+        ..g
+    };
+    assert_eq!(
+        PolarLut::build(bad, CartesianGrid::new(4, 1.0), &mut storage).unwrap_err(),
+        Error::InvalidScanGeometry
+    );
+    let other = ScanGeometry {
+        range_bins: 100,
+        ..g
+    };
     let other_data = scan_bytes(&other, 1);
     let other_scan = PolarScan::new_checked(&other_data, other).unwrap();
     assert_eq!(

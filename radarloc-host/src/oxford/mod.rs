@@ -1,0 +1,18 @@
+//! Oxford Radar RobotCar Dataset I/O, in the dataset's exact layouts.
+//!
+//! Every reader checks what it reads and answers bad input with an
+//! [`OxfordError`] that names the file and the row or column; none panics.
+
+mod csvfile;
+mod error;
+mod records;
+mod scan;
+mod sequence;
+
+pub use csvfile::{read_csv, write_csv, CsvRecord, Fields};
+pub use error::{OxfordError, Result};
+pub use records::{
+    read_timestamps, write_timestamps, GpsRecord, InsRecord, OdometryRecord, ScanTimestamp,
+};
+pub use scan::{encode_grey, write_grey_png, RadarScan, RowMeta};
+pub use sequence::{wrap_angle, GlobalPose, Sequence};
