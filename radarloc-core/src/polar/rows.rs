@@ -89,9 +89,13 @@ impl<'a> PolarScan<'a> {
         AzimuthRow::parse(raw, &self.geometry).ok()
     }
 
-    /// Power bins of row `index`.
+    /// Power bins of row `index` (the hot path of whole-scan conversion:
+    /// no metadata parsing).
     pub fn power(&self, index: u16) -> Option<&'a [u8]> {
-        self.row(index).map(|r| r.power)
+        let len = self.geometry.row_bytes();
+        let start = usize::from(index).checked_mul(len)?;
+        self.data
+            .get(start.checked_add(ROW_META_BYTES)?..start.checked_add(len)?)
     }
 
     /// All rows in order.
