@@ -166,8 +166,8 @@ fn cmd_convert(inputs: &[PathBuf], out: &Path, args: GridArgs) -> AnyResult<()> 
     });
     bar.suspend(|| {
         println!(
-            "{:<18} {:>8} {:>6} {:>4} {:>4} {:>8} {:>10}  rows",
-            "timestamp", "mean", "p99", "max", "", "nonzero", "time"
+            "{:<18} {:>8} {:>4} {:>4} {:>8} {:>10}  rows",
+            "timestamp", "mean", "p99", "max", "nonzero", "time"
         )
     });
     for path in &paths {
@@ -193,11 +193,10 @@ fn cmd_convert(inputs: &[PathBuf], out: &Path, args: GridArgs) -> AnyResult<()> 
         };
         bar.suspend(|| {
             println!(
-                "{ts:<18} {:>8.2} {:>6} {:>4} {:>4} {:>7.1}% {:>8.2}ms  {rows}",
+                "{ts:<18} {:>8.2} {:>4} {:>4} {:>7.1}% {:>8.2}ms  {rows}",
                 s.mean,
                 s.p99,
                 s.max,
-                "",
                 100.0 * s.nonzero_share,
                 c.elapsed.as_secs_f64() * 1e3
             )
