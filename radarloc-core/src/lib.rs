@@ -20,8 +20,10 @@
     )
 )]
 
+pub mod blob;
 pub mod error;
 pub mod geometry;
+pub mod model;
 pub mod polar;
 
 pub use error::Error;

@@ -20,6 +20,7 @@ pub fn lut_for(
         builtin::GRID_256_0_5,
         builtin::GRID_224_0_5,
         builtin::GRID_128_1_0,
+        builtin::GRID_64_1_5,
     ];
     if let Some(lut) = builtins
         .into_iter()
@@ -155,4 +156,14 @@ impl ImageSummary {
             nonzero_share: (n - histogram[0]) as f64 / n as f64,
         }
     }
+}
+
+/// The network input for `cfg` from `scan`: the core's front end on the
+/// model's grid, crossover on (what the target computes).
+pub fn model_input(
+    cfg: &radarloc_core::model::ModelConfig,
+    scan: &RadarScan,
+) -> Result<Vec<u8>, radarloc_core::Error> {
+    let lut = lut_for(*scan.geometry(), cfg.input)?;
+    Ok(convert(&lut, scan, true)?.image)
 }

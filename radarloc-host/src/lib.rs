@@ -10,4 +10,5 @@
 pub mod cartesian;
 pub mod fixtures;
 pub mod frontend;
+pub mod nn;
 pub mod oxford;

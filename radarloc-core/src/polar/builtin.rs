@@ -9,6 +9,7 @@
 //! | [`GRID_256_0_5`] | 256 px × 0.5 m |
 //! | [`GRID_224_0_5`] | 224 px × 0.5 m |
 //! | [`GRID_128_1_0`] | 128 px × 1.0 m |
+//! | [`GRID_64_1_5`] | 64 px × 1.5 m (the MICRO input) |
 
 #[allow(clippy::unreadable_literal)]
 mod generated {

@@ -5,10 +5,18 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
+use radarloc_core::model::{preset, ModelConfig};
 use radarloc_core::{CartesianGrid, ScanGeometry};
 use radarloc_host::cartesian::Sampling;
 use radarloc_host::fixtures::{write_fixture_sequence, FixtureSpec};
+use radarloc_host::frontend::model_input;
 use radarloc_host::frontend::{compare_with_reference, convert, lut_for, Agreement, ImageSummary};
+use radarloc_host::nn::blob::{read_blob, write_blob};
+use radarloc_host::nn::float_ref::FloatModel;
+use radarloc_host::nn::inspect::{inspect, render, tag_name};
+use radarloc_host::nn::int_ref::IntModel;
+use radarloc_host::nn::ptq::{buffer_quantization, calibrate, quantize};
+use radarloc_host::nn::weights::Weights;
 use radarloc_host::oxford::{write_grey_png, RadarScan, Sequence};
 
 #[derive(Parser, Debug)]
@@ -51,6 +59,67 @@ enum Command {
     Lut {
         #[command(flatten)]
         grid: GridArgs,
+    },
+    /// Per-layer MACs, parameters, activation/flash bytes and totals of a
+    /// preset or a blob's configuration.
+    Inspect {
+        /// A preset (PAPER, MICRO, PAPER-UNET, …).
+        #[arg(long, conflicts_with = "model")]
+        preset: Option<String>,
+        /// A packed model.
+        #[arg(long)]
+        model: Option<PathBuf>,
+        /// Print only the totals.
+        #[arg(long)]
+        summary: bool,
+        /// Machine-readable JSON.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Seeded random float weights (He init, non-trivial BatchNorm statistics).
+    Init {
+        /// Preset.
+        #[arg(long)]
+        preset: String,
+        /// RNG seed.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Output safetensors file.
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Post-training quantization and packing into an .rlm blob.
+    Pack {
+        /// Float weights (safetensors with the documented names).
+        #[arg(long)]
+        weights: PathBuf,
+        /// Preset (default: the weights' `config` metadata).
+        #[arg(long)]
+        preset: Option<String>,
+        /// Calibration scans: PNG files or sequence folders.
+        #[arg(long, required = true, num_args = 1..)]
+        calibrate: Vec<PathBuf>,
+        /// Two-sided percentile of the activation ranges (100 = min/max).
+        #[arg(long, default_value_t = 100.0)]
+        percentile: f64,
+        /// Output blob.
+        #[arg(long)]
+        out: PathBuf,
+        /// Also write the calibration report here.
+        #[arg(long)]
+        report: Option<PathBuf>,
+    },
+    /// Run a blob through the integer reference, dumping every layer.
+    RunReference {
+        /// Packed model.
+        #[arg(long)]
+        model: PathBuf,
+        /// One scan PNG.
+        #[arg(long)]
+        scan: PathBuf,
+        /// Folder for the per-layer outputs and checksums.txt.
+        #[arg(long)]
+        dump: Option<PathBuf>,
     },
     /// Write the small deterministic fixture sequence (see fixtures/README.md).
     Fixtures {
@@ -103,6 +172,31 @@ fn main() -> ExitCode {
             sampling,
         } => cmd_compare(&inputs, grid, sampling),
         Command::Lut { grid } => cmd_lut(grid),
+        Command::Inspect {
+            preset,
+            model,
+            summary,
+            json,
+        } => cmd_inspect(preset.as_deref(), model.as_deref(), summary, json),
+        Command::Init { preset, seed, out } => cmd_init(&preset, seed, &out),
+        Command::Pack {
+            weights,
+            preset,
+            calibrate,
+            percentile,
+            out,
+            report,
+        } => cmd_pack(
+            &weights,
+            preset.as_deref(),
+            &calibrate,
+            percentile,
+            &out,
+            report.as_deref(),
+        ),
+        Command::RunReference { model, scan, dump } => {
+            cmd_run_reference(&model, &scan, dump.as_deref())
+        }
         Command::Fixtures { out, seed, scans } => write_fixture_sequence(
             &out,
             &FixtureSpec {
@@ -247,6 +341,180 @@ fn cmd_lut(args: GridArgs) -> AnyResult<()> {
         lut.len(),
         lut.bytes(),
         grid.pixels() * 8
+    );
+    Ok(())
+}
+
+fn find_preset(name: &str) -> AnyResult<ModelConfig> {
+    preset(name).ok_or_else(|| {
+        let names: Vec<&str> = radarloc_core::model::PRESETS
+            .iter()
+            .map(|c| c.name)
+            .collect();
+        format!("unknown preset {name:?} (presets: {})", names.join(", ")).into()
+    })
+}
+
+fn cmd_inspect(
+    preset: Option<&str>,
+    model: Option<&Path>,
+    summary: bool,
+    json: bool,
+) -> AnyResult<()> {
+    let cfg = match (preset, model) {
+        (Some(p), _) => find_preset(p)?,
+        (None, Some(m)) => {
+            let bytes = std::fs::read(m).map_err(|e| format!("{}: {e}", m.display()))?;
+            read_blob(&bytes)?.cfg
+        }
+        (None, None) => return Err("give --preset NAME or --model FILE".into()),
+    };
+    let i = inspect(&cfg);
+    if json {
+        println!("{}", serde_json::to_string_pretty(&i)?);
+    } else {
+        print!("{}", render(&i, !summary));
+    }
+    Ok(())
+}
+
+fn cmd_init(preset: &str, seed: u64, out: &Path) -> AnyResult<()> {
+    let cfg = find_preset(preset)?;
+    let w = Weights::init(&cfg, seed);
+    w.save(out)?;
+    println!(
+        "wrote {} tensors of {} (seed {seed}) to {}",
+        w.names().count(),
+        cfg.name,
+        out.display()
+    );
+    Ok(())
+}
+
+/// The model input images of every scan named by `inputs`.
+fn model_inputs(cfg: &ModelConfig, inputs: &[PathBuf]) -> AnyResult<Vec<Vec<u8>>> {
+    let paths = scan_paths(inputs)?;
+    let bar = progress(paths.len());
+    let mut images = Vec::with_capacity(paths.len());
+    for path in &paths {
+        let scan = RadarScan::read_png(path, ScanGeometry::CTS350X)?;
+        images.push(model_input(cfg, &scan)?);
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    Ok(images)
+}
+
+fn cmd_pack(
+    weights: &Path,
+    preset: Option<&str>,
+    inputs: &[PathBuf],
+    percentile: f64,
+    out: &Path,
+    report: Option<&Path>,
+) -> AnyResult<()> {
+    let w = Weights::load(weights)?;
+    let name = preset
+        .map(str::to_string)
+        .or_else(|| w.config.clone())
+        .ok_or("the weights carry no `config` metadata: give --preset")?;
+    let cfg = find_preset(&name)?;
+    let model = FloatModel::new(cfg, w)?;
+    let images = model_inputs(&cfg, inputs)?;
+    eprintln!(
+        "calibrating {} on {} images (percentile {percentile})",
+        cfg.name,
+        images.len()
+    );
+    let ranges = calibrate(&model, &images, percentile)?;
+    let q = quantize(&model, &ranges, ScanGeometry::CTS350X)?;
+    let blob = write_blob(&q)?;
+    std::fs::write(out, &blob).map_err(|e| format!("{}: {e}", out.display()))?;
+    // The calibration report: one line per quantization group.
+    let g = model.graph();
+    let quant = buffer_quantization(g, &ranges);
+    let mut text = format!(
+        "{:>5}  {:<34} {:>12} {:>12} {:>12} {:>5} {:>10}\n",
+        "group", "first producer", "min", "max", "scale", "zp", "clipped %"
+    );
+    for (id, r) in ranges.iter().enumerate().filter(|(_, r)| r.count > 0) {
+        let producer = g
+            .ops()
+            .iter()
+            .find(|op| usize::from(g.buffers()[usize::from(op.output.buffer)].group) == id)
+            .map_or_else(String::new, |op| tag_name(op.tag));
+        text.push_str(&format!(
+            "{id:>5}  {producer:<34} {:>12.5} {:>12.5} {:>12.6} {:>5} {:>10.4}\n",
+            r.min,
+            r.max,
+            quant[id].scale,
+            quant[id].zero_point,
+            100.0 * r.clipped as f64 / r.count as f64
+        ));
+    }
+    if let Some(path) = report {
+        std::fs::write(path, &text).map_err(|e| format!("{}: {e}", path.display()))?;
+    } else {
+        print!("{text}");
+    }
+    println!(
+        "wrote {} ({} bytes, fingerprint {:#018x})",
+        out.display(),
+        blob.len(),
+        cfg.fingerprint()
+    );
+    Ok(())
+}
+
+fn cmd_run_reference(model: &Path, scan: &Path, dump: Option<&Path>) -> AnyResult<()> {
+    let bytes = std::fs::read(model).map_err(|e| format!("{}: {e}", model.display()))?;
+    let int = IntModel::new(read_blob(&bytes)?);
+    let cfg = int.model().cfg;
+    let scan = RadarScan::read_png(scan, ScanGeometry::CTS350X)?;
+    let image = model_input(&cfg, &scan)?;
+    if let Some(dir) = dump {
+        std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    }
+    let mut lines = String::new();
+    let mut failure: Option<String> = None;
+    let raw = int.forward_with(&image, &mut |index, op, out| {
+        let name = tag_name(op.tag);
+        let bytes = out.to_bytes();
+        lines.push_str(&format!(
+            "{index:>4} {name:<34} {:>8} {:#010x}\n",
+            bytes.len(),
+            out.checksum()
+        ));
+        if let Some(dir) = dump {
+            let path = dir.join(format!("{index:03}_{name}.bin"));
+            if let Err(e) = std::fs::write(&path, &bytes) {
+                failure.get_or_insert(format!("{}: {e}", path.display()));
+            }
+        }
+    })?;
+    if let Some(f) = failure {
+        return Err(f.into());
+    }
+    let q = int.model();
+    let p: Vec<f32> = (0..3)
+        .map(|k| raw.p_norm[k] * q.translation_std[k] + q.translation_mean[k])
+        .collect();
+    if let Some(dir) = dump {
+        let path = dir.join("checksums.txt");
+        std::fs::write(&path, &lines).map_err(|e| format!("{}: {e}", path.display()))?;
+        println!(
+            "dumped {} layers to {}",
+            int.graph().op_count(),
+            dir.display()
+        );
+    } else {
+        print!("{lines}");
+    }
+    println!(
+        "scan {}: p = {:?} m, log q = {:?}",
+        scan.timestamp_us(),
+        p,
+        raw.log_q
     );
     Ok(())
 }

@@ -1,0 +1,222 @@
+//! Writing (and, for the host tools, reading back) `.rlm` blobs; the format
+//! is `docs/blob-format.md`, its definitions `radarloc_core::blob::format`.
+
+use radarloc_core::blob::format::{
+    BlobHeader, BufferRecord, DType, Role, TensorRecord, BUFFER_RECORD_BYTES, CRC_BYTES, MAGIC,
+    PAYLOAD_ALIGN, PREFIX_BYTES, TENSOR_RECORD_BYTES, VERSION,
+};
+use radarloc_core::model::{ModelConfig, PRESETS};
+
+use super::ptq::{QuantModel, QuantOp};
+use super::ModelError;
+
+fn align(n: usize) -> usize {
+    n.div_ceil(PAYLOAD_ALIGN) * PAYLOAD_ALIGN
+}
+
+/// The tensors of one op as (role, dims, bytes).
+fn op_tensors(op: &QuantOp) -> Vec<(Role, [u16; 4], Vec<u8>)> {
+    let i32s = |v: &[i32]| v.iter().flat_map(|x| x.to_le_bytes()).collect::<Vec<u8>>();
+    let len = |n: usize| [n as u16, 1, 1, 1];
+    let mut out = Vec::new();
+    if !op.weights.is_empty() {
+        out.push((
+            Role::Weights,
+            op.weight_dims,
+            op.weights.iter().map(|&w| w as u8).collect(),
+        ));
+    }
+    if !op.bias.is_empty() {
+        out.push((Role::Bias, len(op.bias.len()), i32s(&op.bias)));
+    }
+    if !op.multiplier.is_empty() {
+        out.push((
+            Role::Multiplier,
+            len(op.multiplier.len()),
+            i32s(&op.multiplier),
+        ));
+        out.push((Role::Shift, len(op.shift.len()), i32s(&op.shift)));
+    }
+    if !op.table.is_empty() {
+        out.push((
+            Role::Table,
+            len(op.table.len()),
+            op.table.iter().map(|&v| v as u8).collect(),
+        ));
+    }
+    if !op.dequant.is_empty() {
+        out.push((
+            Role::Dequant,
+            len(op.dequant.len()),
+            op.dequant.iter().flat_map(|x| x.to_le_bytes()).collect(),
+        ));
+    }
+    out
+}
+
+/// Encodes `model` as a blob.
+pub fn write_blob(model: &QuantModel) -> Result<Vec<u8>, ModelError> {
+    let config = model
+        .cfg
+        .encode()
+        .ok_or_else(|| ModelError::Blob("configuration too large to encode".into()))?;
+    let buffers: Vec<u8> = model
+        .buffers
+        .iter()
+        .flat_map(BufferRecord::to_bytes)
+        .collect();
+    let mut payload = Vec::new();
+    let mut tensors = Vec::new();
+    for (index, op) in model.ops.iter().enumerate() {
+        for (role, dims, bytes) in op_tensors(op) {
+            payload.resize(align(payload.len()), 0);
+            let record = TensorRecord {
+                op: index as u16,
+                role: role as u8,
+                dtype: role.dtype() as u8,
+                offset: payload.len() as u32,
+                len: (bytes.len() / role.dtype().size()) as u32,
+                dims,
+            };
+            tensors.extend_from_slice(&record.to_bytes());
+            payload.extend_from_slice(&bytes);
+        }
+    }
+    payload.resize(align(payload.len()), 0);
+    let header = BlobHeader {
+        config_fingerprint: model.cfg.fingerprint(),
+        config: config.as_bytes(),
+        scan: model.scan.into(),
+        grid_width: model.cfg.input.width,
+        grid_resolution_m: model.cfg.input.resolution_m,
+        translation_mean: model.translation_mean,
+        translation_std: model.translation_std,
+        buffers: &buffers,
+        tensors: &tensors,
+        payload_len: payload.len() as u32,
+    };
+    let header_bytes =
+        postcard::to_allocvec(&header).map_err(|e| ModelError::Blob(e.to_string()))?;
+    let mut blob = Vec::with_capacity(
+        PREFIX_BYTES + header_bytes.len() + payload.len() + PAYLOAD_ALIGN + CRC_BYTES,
+    );
+    blob.extend_from_slice(&MAGIC);
+    blob.extend_from_slice(&VERSION.to_le_bytes());
+    blob.extend_from_slice(&0u16.to_le_bytes());
+    blob.extend_from_slice(&(header_bytes.len() as u32).to_le_bytes());
+    blob.extend_from_slice(&header_bytes);
+    blob.resize(align(blob.len()), 0);
+    blob.extend_from_slice(&payload);
+    let crc = crc32fast::hash(&blob);
+    blob.extend_from_slice(&crc.to_le_bytes());
+    Ok(blob)
+}
+
+/// The parts of a blob, decoded (host side; the core has its own validating reader).
+#[derive(Clone, Debug)]
+pub struct DecodedBlob<'a> {
+    /// The header.
+    pub header: BlobHeader<'a>,
+    /// The payload.
+    pub payload: &'a [u8],
+}
+
+/// Splits and decodes a blob, checking magic, version and CRC.
+pub fn decode_blob(blob: &[u8]) -> Result<DecodedBlob<'_>, ModelError> {
+    let err = |m: &str| ModelError::Blob(m.to_string());
+    if blob.len() < PREFIX_BYTES + CRC_BYTES || blob[..4] != MAGIC {
+        return Err(err("not an .rlm blob (magic)"));
+    }
+    if u16::from_le_bytes([blob[4], blob[5]]) != VERSION {
+        return Err(err("unsupported format version"));
+    }
+    let (body, crc) = blob.split_at(blob.len() - CRC_BYTES);
+    if crc32fast::hash(body) != u32::from_le_bytes([crc[0], crc[1], crc[2], crc[3]]) {
+        return Err(err("CRC mismatch"));
+    }
+    let header_len = u32::from_le_bytes([blob[8], blob[9], blob[10], blob[11]]) as usize;
+    let header_bytes = body
+        .get(PREFIX_BYTES..PREFIX_BYTES + header_len)
+        .ok_or_else(|| err("header past the end"))?;
+    let header: BlobHeader<'_> =
+        postcard::from_bytes(header_bytes).map_err(|e| ModelError::Blob(e.to_string()))?;
+    let start = align(PREFIX_BYTES + header_len);
+    let payload = body
+        .get(start..start + header.payload_len as usize)
+        .ok_or_else(|| err("payload past the end"))?;
+    Ok(DecodedBlob { header, payload })
+}
+
+/// Reads a blob of a known preset back into a [`QuantModel`].
+pub fn read_blob(blob: &[u8]) -> Result<QuantModel, ModelError> {
+    let d = decode_blob(blob)?;
+    let h = &d.header;
+    let cfg: ModelConfig = PRESETS
+        .iter()
+        .copied()
+        .find(|c| {
+            c.fingerprint() == h.config_fingerprint
+                && c.encode().is_some_and(|e| e.as_bytes() == h.config)
+        })
+        .ok_or_else(|| {
+            ModelError::Blob(format!(
+                "configuration {:#018x} is not a known preset",
+                h.config_fingerprint
+            ))
+        })?;
+    let graph = super::host_graph(&cfg);
+    let buffers: Vec<BufferRecord> = h
+        .buffers
+        .chunks_exact(BUFFER_RECORD_BYTES)
+        .filter_map(BufferRecord::from_bytes)
+        .collect();
+    let mut ops = vec![QuantOp::default(); graph.op_count()];
+    for rec in h
+        .tensors
+        .chunks_exact(TENSOR_RECORD_BYTES)
+        .filter_map(TensorRecord::from_bytes)
+    {
+        let role = Role::from_u8(rec.role)
+            .ok_or_else(|| ModelError::Blob(format!("unknown role {}", rec.role)))?;
+        let dtype = DType::from_u8(rec.dtype)
+            .ok_or_else(|| ModelError::Blob(format!("unknown dtype {}", rec.dtype)))?;
+        let start = rec.offset as usize;
+        let bytes = d
+            .payload
+            .get(start..start + rec.len as usize * dtype.size())
+            .ok_or_else(|| ModelError::Blob(format!("tensor of op {} past the payload", rec.op)))?;
+        let op = ops
+            .get_mut(usize::from(rec.op))
+            .ok_or_else(|| ModelError::Blob(format!("tensor of op {} beyond the graph", rec.op)))?;
+        let i32s = || {
+            bytes
+                .chunks_exact(4)
+                .map(|c| i32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+                .collect::<Vec<_>>()
+        };
+        match role {
+            Role::Weights => {
+                op.weights = bytes.iter().map(|&b| b as i8).collect();
+                op.weight_dims = rec.dims;
+            }
+            Role::Bias => op.bias = i32s(),
+            Role::Multiplier => op.multiplier = i32s(),
+            Role::Shift => op.shift = i32s(),
+            Role::Table => op.table = bytes.iter().map(|&b| b as i8).collect(),
+            Role::Dequant => {
+                op.dequant = bytes
+                    .chunks_exact(4)
+                    .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+                    .collect()
+            }
+        }
+    }
+    Ok(QuantModel {
+        cfg,
+        scan: h.scan.into(),
+        buffers,
+        ops,
+        translation_mean: h.translation_mean,
+        translation_std: h.translation_std,
+    })
+}

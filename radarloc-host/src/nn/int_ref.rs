@@ -1,0 +1,353 @@
+//! The integer reference: runs a [`QuantModel`] with plain loops, exactly
+//! the arithmetic of DESIGN §4 / `docs/blob-format.md`, nothing optimized.
+//! It shares no kernel code with the core: the core must match it bit for
+//! bit, layer by layer.
+
+use radarloc_core::blob::format::ADD_LEFT_SHIFT;
+use radarloc_core::blob::BufferRecord;
+use radarloc_core::model::graph::{BufferKind, Op, OpKind, Tag, View};
+
+use super::float_ref::{view_data, ConvGeometry, RawOutput};
+use super::ptq::{QuantModel, QuantOp};
+use super::tflite::{multiply_by_quantized_multiplier as mbqm, rounded_mean};
+use super::{host_graph, HostGraph, ModelError};
+
+/// What one op produced.
+#[derive(Clone, Debug, PartialEq)]
+pub enum LayerOutput<'a> {
+    /// int8 activations (CHW of the output view).
+    Int8(&'a [i8]),
+    /// The f32 outputs of a last layer.
+    F32(&'a [f32]),
+}
+
+impl LayerOutput<'_> {
+    /// Little-endian bytes (what the checksum covers).
+    pub fn to_bytes(&self) -> Vec<u8> {
+        match self {
+            Self::Int8(v) => v.iter().map(|&x| x as u8).collect(),
+            Self::F32(v) => v.iter().flat_map(|x| x.to_le_bytes()).collect(),
+        }
+    }
+
+    /// CRC-32 of [`Self::to_bytes`]: the per-layer checksum.
+    pub fn checksum(&self) -> u32 {
+        crc32fast::hash(&self.to_bytes())
+    }
+}
+
+/// A quantized model ready to run on the host.
+#[derive(Debug)]
+pub struct IntModel {
+    model: QuantModel,
+    graph: Box<HostGraph>,
+}
+
+fn clamp8(v: i32, lo: i32) -> i8 {
+    v.clamp(lo, 127) as i8
+}
+
+impl IntModel {
+    /// Wraps a quantized model.
+    pub fn new(model: QuantModel) -> Self {
+        let graph = host_graph(&model.cfg);
+        Self { model, graph }
+    }
+
+    /// The quantized model.
+    pub fn model(&self) -> &QuantModel {
+        &self.model
+    }
+
+    /// The graph.
+    pub fn graph(&self) -> &HostGraph {
+        &self.graph
+    }
+
+    /// Runs one Cartesian image.
+    pub fn forward(&self, image: &[u8]) -> Result<RawOutput, ModelError> {
+        self.forward_with(image, &mut |_, _, _| {})
+    }
+
+    /// Runs one image, calling `hook(op index, op, output)` after every op.
+    pub fn forward_with(
+        &self,
+        image: &[u8],
+        hook: &mut dyn FnMut(usize, &Op, LayerOutput<'_>),
+    ) -> Result<RawOutput, ModelError> {
+        let g = &*self.graph;
+        let w = usize::from(self.model.cfg.input.width);
+        if image.len() != w * w {
+            return Err(ModelError::Config {
+                name: self.model.cfg.name.into(),
+                message: format!("input image of {} bytes, expected {}", image.len(), w * w),
+            });
+        }
+        let mut bufs: Vec<Vec<i8>> = g
+            .buffers()
+            .iter()
+            .map(|b| vec![0; b.shape.elems()])
+            .collect();
+        let mut out = RawOutput::default();
+        for (index, op) in g.ops().iter().enumerate() {
+            let q = &self.model.ops[index];
+            let ob = usize::from(op.output.buffer);
+            if g.buffers()[ob].kind == BufferKind::Output {
+                let v = self.last_layer(op, q, &bufs);
+                let v3 = [v[0], v[1], v[2]];
+                match op.tag {
+                    Tag::Head { branch: 0, .. } => out.p_norm = v3,
+                    _ => out.log_q = v3,
+                }
+                hook(index, op, LayerOutput::F32(&v));
+                continue;
+            }
+            let result = self.run_op(op, q, &bufs, image);
+            let plane = g.buffers()[ob].shape.plane();
+            let start = usize::from(op.output.c0) * plane;
+            bufs[ob][start..start + result.len()].copy_from_slice(&result);
+            hook(index, op, LayerOutput::Int8(&result));
+        }
+        Ok(out)
+    }
+
+    fn quant(&self, v: View) -> BufferRecord {
+        self.model.buffers[usize::from(v.buffer)]
+    }
+
+    fn last_layer(&self, op: &Op, q: &QuantOp, bufs: &[Vec<i8>]) -> Vec<f32> {
+        let x = view_data(&self.graph, bufs, op.inputs[0]);
+        let z = i32::from(self.quant(op.inputs[0]).zero_point);
+        let cin = x.len();
+        (0..usize::from(op.output.c))
+            .map(|o| {
+                let mut acc = q.bias[o];
+                for (i, &v) in x.iter().enumerate() {
+                    acc += i32::from(q.weights[o * cin + i]) * (i32::from(v) - z);
+                }
+                acc as f32 * q.dequant[o]
+            })
+            .collect()
+    }
+
+    fn run_op(&self, op: &Op, q: &QuantOp, bufs: &[Vec<i8>], image: &[u8]) -> Vec<i8> {
+        let g = &*self.graph;
+        let shape_of = |v: View| g.buffers()[usize::from(v.buffer)].shape;
+        let out_shape = shape_of(op.output);
+        let (oh, ow) = (usize::from(out_shape.h), usize::from(out_shape.w));
+        let cout = usize::from(op.output.c);
+        let zo = i32::from(self.quant(op.output).zero_point);
+        let zi = if op.inputs[0].is_some() {
+            i32::from(self.quant(op.inputs[0]).zero_point)
+        } else {
+            0
+        };
+        let input = |k: usize| view_data(g, bufs, op.inputs[k]);
+        let requant = |acc: i32, c: usize, relu: bool| {
+            clamp8(
+                mbqm(acc, q.multiplier[c], q.shift[c]) + zo,
+                if relu { zo } else { -128 },
+            )
+        };
+        match op.kind {
+            OpKind::Quantize => image.iter().map(|&p| (i32::from(p) - 128) as i8).collect(),
+            OpKind::Conv {
+                k,
+                stride,
+                pad,
+                relu,
+                ..
+            } => {
+                let s = shape_of(op.inputs[0]);
+                let (ih, iw) = (usize::from(s.h), usize::from(s.w));
+                let mut planes: Vec<&[i8]> = Vec::new();
+                for v in op.inputs.iter().filter(|v| v.is_some()) {
+                    planes.extend(view_data(g, bufs, *v).chunks_exact(ih * iw));
+                }
+                let cg = ConvGeometry {
+                    ih,
+                    iw,
+                    oh,
+                    ow,
+                    k: usize::from(k),
+                    stride: usize::from(stride),
+                    pad: usize::from(pad),
+                };
+                let kk = cg.k * cg.k;
+                let cin = planes.len();
+                let mut y = Vec::with_capacity(cout * oh * ow);
+                for co in 0..cout {
+                    for oy in 0..oh {
+                        for ox in 0..ow {
+                            let mut acc = q.bias[co];
+                            for (ci, plane) in planes.iter().enumerate() {
+                                for ky in 0..cg.k {
+                                    let Some(iy) = cg.tap(oy, ky, ih) else {
+                                        continue;
+                                    };
+                                    for kx in 0..cg.k {
+                                        let Some(ix) = cg.tap(ox, kx, iw) else {
+                                            continue;
+                                        };
+                                        let w = i32::from(
+                                            q.weights[(co * cin + ci) * kk + ky * cg.k + kx],
+                                        );
+                                        acc += w * (i32::from(plane[iy * iw + ix]) - zi);
+                                    }
+                                }
+                            }
+                            y.push(requant(acc, co, relu));
+                        }
+                    }
+                }
+                y
+            }
+            OpKind::Affine { relu } => {
+                let plane = oh * ow;
+                input(0)
+                    .iter()
+                    .enumerate()
+                    .map(|(i, &v)| {
+                        let c = i / plane;
+                        requant(
+                            q.bias[c] + i32::from(q.weights[c]) * (i32::from(v) - zi),
+                            c,
+                            relu,
+                        )
+                    })
+                    .collect()
+            }
+            OpKind::MaxPool { .. } | OpKind::AvgPool { .. } => {
+                let (k, stride, pad, is_max) = match op.kind {
+                    OpKind::MaxPool { k, stride, pad } => (k, stride, pad, true),
+                    OpKind::AvgPool { k, stride } => (k, stride, 0, false),
+                    _ => unreachable!("matched above"),
+                };
+                let s = shape_of(op.inputs[0]);
+                let (ih, iw) = (usize::from(s.h), usize::from(s.w));
+                let cg = ConvGeometry {
+                    ih,
+                    iw,
+                    oh,
+                    ow,
+                    k: usize::from(k),
+                    stride: usize::from(stride),
+                    pad: usize::from(pad),
+                };
+                let mut y = Vec::with_capacity(cout * oh * ow);
+                for plane in input(0).chunks_exact(ih * iw) {
+                    for oy in 0..oh {
+                        for ox in 0..ow {
+                            let mut max = i32::MIN;
+                            let (mut sum, mut count) = (0i32, 0i32);
+                            for ky in 0..cg.k {
+                                let Some(iy) = cg.tap(oy, ky, ih) else {
+                                    continue;
+                                };
+                                for kx in 0..cg.k {
+                                    let Some(ix) = cg.tap(ox, kx, iw) else {
+                                        continue;
+                                    };
+                                    let v = i32::from(plane[iy * iw + ix]);
+                                    max = max.max(v);
+                                    sum += v;
+                                    count += 1;
+                                }
+                            }
+                            y.push(if is_max {
+                                max as i8
+                            } else {
+                                clamp8(rounded_mean(sum, count), -128)
+                            });
+                        }
+                    }
+                }
+                y
+            }
+            OpKind::GlobalAvgPool => {
+                let plane = shape_of(op.inputs[0]).plane();
+                input(0)
+                    .chunks_exact(plane)
+                    .map(|c| {
+                        clamp8(
+                            rounded_mean(c.iter().map(|&v| i32::from(v)).sum(), plane as i32),
+                            -128,
+                        )
+                    })
+                    .collect()
+            }
+            OpKind::Upsample2x => {
+                let s = shape_of(op.inputs[0]);
+                let (ih, iw) = (usize::from(s.h), usize::from(s.w));
+                let x = input(0);
+                let mut y = Vec::with_capacity(cout * oh * ow);
+                for c in 0..cout {
+                    for oy in 0..oh {
+                        for ox in 0..ow {
+                            let v = i32::from(x[c * ih * iw + (oy / 2) * iw + ox / 2]) - zi;
+                            y.push(requant(v, 0, false));
+                        }
+                    }
+                }
+                y
+            }
+            OpKind::Mean { groups } => {
+                let x = input(0);
+                let n = cout * oh * ow;
+                (0..n)
+                    .map(|i| {
+                        let acc: i32 = (0..usize::from(groups))
+                            .map(|gi| i32::from(x[gi * n + i]) - zi)
+                            .sum();
+                        requant(acc, 0, false)
+                    })
+                    .collect()
+            }
+            OpKind::Sigmoid => input(0)
+                .iter()
+                .map(|&v| q.table[(i32::from(v) + 128) as usize])
+                .collect(),
+            OpKind::Mul => {
+                let zb = i32::from(self.quant(op.inputs[1]).zero_point);
+                input(0)
+                    .iter()
+                    .zip(input(1))
+                    .map(|(&a, &b)| requant((i32::from(a) - zi) * (i32::from(b) - zb), 0, false))
+                    .collect()
+            }
+            OpKind::Add { relu } => {
+                let zb = i32::from(self.quant(op.inputs[1]).zero_point);
+                input(0)
+                    .iter()
+                    .zip(input(1))
+                    .map(|(&a, &b)| {
+                        let a = mbqm(
+                            (i32::from(a) - zi) << ADD_LEFT_SHIFT,
+                            q.multiplier[0],
+                            q.shift[0],
+                        );
+                        let b = mbqm(
+                            (i32::from(b) - zb) << ADD_LEFT_SHIFT,
+                            q.multiplier[1],
+                            q.shift[1],
+                        );
+                        requant(a + b, 2, relu)
+                    })
+                    .collect()
+            }
+            OpKind::FullyConnected { relu } => {
+                let x = input(0);
+                let cin = x.len();
+                (0..cout)
+                    .map(|o| {
+                        let mut acc = q.bias[o];
+                        for (i, &v) in x.iter().enumerate() {
+                            acc += i32::from(q.weights[o * cin + i]) * (i32::from(v) - zi);
+                        }
+                        requant(acc, o, relu)
+                    })
+                    .collect()
+            }
+        }
+    }
+}
