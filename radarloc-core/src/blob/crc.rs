@@ -1,6 +1,7 @@
 //! CRC-32 (ISO-HDLC, the zlib/PNG one: reflected polynomial 0xEDB88320,
 //! initial and final XOR 0xFFFFFFFF), table-driven, table built at compile time.
 
+#[allow(clippy::indexing_slicing)] // evaluated at compile time, i < 256
 const TABLE: [u32; 256] = {
     let mut t = [0u32; 256];
     let mut i = 0;

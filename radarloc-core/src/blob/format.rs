@@ -104,16 +104,16 @@ pub struct BufferRecord {
 impl BufferRecord {
     /// The record's bytes.
     pub fn to_bytes(&self) -> [u8; BUFFER_RECORD_BYTES] {
-        let s = self.scale.to_le_bytes();
-        [s[0], s[1], s[2], s[3], self.zero_point as u8, 0, 0, 0]
+        let [s0, s1, s2, s3] = self.scale.to_le_bytes();
+        [s0, s1, s2, s3, self.zero_point as u8, 0, 0, 0]
     }
 
     /// Decodes a record (`None` unless exactly [`BUFFER_RECORD_BYTES`]).
     pub fn from_bytes(b: &[u8]) -> Option<Self> {
-        let b: &[u8; BUFFER_RECORD_BYTES] = b.try_into().ok()?;
+        let [s0, s1, s2, s3, zp, ..] = *<&[u8; BUFFER_RECORD_BYTES]>::try_from(b).ok()?;
         Some(Self {
-            scale: f32::from_le_bytes([b[0], b[1], b[2], b[3]]),
-            zero_point: b[4] as i8,
+            scale: f32::from_le_bytes([s0, s1, s2, s3]),
+            zero_point: zp as i8,
         })
     }
 }
@@ -239,15 +239,20 @@ impl TensorRecord {
     /// Decodes a record (`None` unless exactly [`TENSOR_RECORD_BYTES`]).
     pub fn from_bytes(b: &[u8]) -> Option<Self> {
         let b: &[u8; TENSOR_RECORD_BYTES] = b.try_into().ok()?;
-        let u16_at = |i: usize| u16::from_le_bytes([b[i], b[i + 1]]);
-        let u32_at = |i: usize| u32::from_le_bytes([b[i], b[i + 1], b[i + 2], b[i + 3]]);
+        let [o0, o1, role, dtype, f0, f1, f2, f3, l0, l1, l2, l3, d0, d1, d2, d3, d4, d5, d6, d7] =
+            *b;
         Some(Self {
-            op: u16_at(0),
-            role: b[2],
-            dtype: b[3],
-            offset: u32_at(4),
-            len: u32_at(8),
-            dims: [u16_at(12), u16_at(14), u16_at(16), u16_at(18)],
+            op: u16::from_le_bytes([o0, o1]),
+            role,
+            dtype,
+            offset: u32::from_le_bytes([f0, f1, f2, f3]),
+            len: u32::from_le_bytes([l0, l1, l2, l3]),
+            dims: [
+                u16::from_le_bytes([d0, d1]),
+                u16::from_le_bytes([d2, d3]),
+                u16::from_le_bytes([d4, d5]),
+                u16::from_le_bytes([d6, d7]),
+            ],
         })
     }
 }

@@ -232,6 +232,8 @@ pub struct ConfigBytes {
     len: usize,
 }
 
+// const fns over compiled-in configurations; `push` checks its bound.
+#[allow(clippy::indexing_slicing)]
 impl ConfigBytes {
     /// The encoded bytes.
     pub fn as_bytes(&self) -> &[u8] {

@@ -1,0 +1,100 @@
+//! The host model pipeline end to end on the fixture scans: seeded weights
+//! → calibration through the front end → blob → integer reference, for
+//! MICRO and PAPER; the int8-vs-float output difference is reported
+//! (README "int8 vs float, seeded weights").
+
+use radarloc_core::blob::format::{MAGIC, VERSION};
+use radarloc_core::model::{ModelConfig, MICRO, PAPER, PRESETS};
+use radarloc_core::ScanGeometry;
+use radarloc_host::frontend::model_input;
+use radarloc_host::nn::blob::{decode_blob, read_blob, write_blob};
+use radarloc_host::nn::float_ref::FloatModel;
+use radarloc_host::nn::int_ref::IntModel;
+use radarloc_host::nn::ptq::{calibrate, quantize};
+use radarloc_host::nn::weights::Weights;
+use radarloc_tests::fixture_scans;
+
+/// Largest |int8 − float| of the raw outputs over the fixture scans, and
+/// the largest |float| output (for scale).
+fn int8_vs_float(cfg: ModelConfig, scans: usize) -> (f32, f32) {
+    let model = FloatModel::new(cfg, Weights::init(&cfg, 1)).unwrap();
+    let images: Vec<Vec<u8>> = fixture_scans()
+        .iter()
+        .take(scans)
+        .map(|s| model_input(&cfg, s).unwrap())
+        .collect();
+    let ranges = calibrate(&model, &images, 100.0).unwrap();
+    let q = quantize(&model, &ranges, ScanGeometry::CTS350X).unwrap();
+    let blob = write_blob(&q).unwrap();
+    let back = read_blob(&blob).unwrap();
+    assert_eq!(back, q, "blob round trip");
+    let int = IntModel::new(back);
+    let (mut worst, mut scale) = (0.0f32, 0.0f32);
+    for image in &images {
+        let f = model.forward(image).unwrap();
+        let i = int.forward(image).unwrap();
+        for (a, b) in f
+            .p_norm
+            .iter()
+            .chain(&f.log_q)
+            .zip(i.p_norm.iter().chain(&i.log_q))
+        {
+            assert!(b.is_finite());
+            worst = worst.max((a - b).abs());
+            scale = scale.max(a.abs());
+        }
+    }
+    println!(
+        "{}: int8 vs float raw outputs, max |diff| {worst:.5} (largest |output| {scale:.4}, {:.2} %)",
+        cfg.name,
+        100.0 * worst / scale
+    );
+    (worst, scale)
+}
+
+#[test]
+fn micro_int8_tracks_float() {
+    let (worst, scale) = int8_vs_float(MICRO, 3);
+    assert!(worst <= 0.05 * scale, "int8 deviates {worst} of {scale}");
+}
+
+#[test]
+fn paper_int8_tracks_float() {
+    let (worst, scale) = int8_vs_float(PAPER, 1);
+    assert!(worst <= 0.10 * scale, "int8 deviates {worst} of {scale}");
+}
+
+#[test]
+fn blob_header_decodes_to_what_was_written() {
+    let cfg = MICRO;
+    let model = FloatModel::new(cfg, Weights::init(&cfg, 2)).unwrap();
+    let image = model_input(&cfg, &fixture_scans()[0]).unwrap();
+    let ranges = calibrate(&model, &[image], 100.0).unwrap();
+    let mut q = quantize(&model, &ranges, ScanGeometry::CTS350X).unwrap();
+    q.translation_mean = [5_735_100.0, 620_010.0, -0.5];
+    q.translation_std = [40.0, 12.5, 0.1];
+    let blob = write_blob(&q).unwrap();
+    assert_eq!(&blob[..4], &MAGIC);
+    assert_eq!(u16::from_le_bytes([blob[4], blob[5]]), VERSION);
+    let d = decode_blob(&blob).unwrap();
+    assert_eq!(d.header.config_fingerprint, cfg.fingerprint());
+    assert_eq!(d.header.config, cfg.encode().unwrap().as_bytes());
+    assert_eq!(d.header.grid_width, 64);
+    assert_eq!(d.header.grid_resolution_m, 1.5);
+    assert_eq!(ScanGeometry::from(d.header.scan), ScanGeometry::CTS350X);
+    assert_eq!(d.header.translation_mean, q.translation_mean);
+    assert_eq!(d.header.translation_std, q.translation_std);
+    assert_eq!(read_blob(&blob).unwrap(), q);
+    // Any flipped byte is caught by the CRC.
+    let mut bad = blob.clone();
+    bad[blob.len() / 2] ^= 1;
+    assert!(decode_blob(&bad).is_err());
+}
+
+#[test]
+fn presets_have_distinct_fingerprints() {
+    let mut seen: Vec<u64> = PRESETS.iter().map(|c| c.fingerprint()).collect();
+    seen.sort_unstable();
+    seen.dedup();
+    assert_eq!(seen.len(), PRESETS.len());
+}
