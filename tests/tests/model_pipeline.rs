@@ -14,6 +14,18 @@ use radarloc_host::nn::ptq::{calibrate, quantize};
 use radarloc_host::nn::weights::Weights;
 use radarloc_tests::fixture_scans;
 
+/// q = exp(log q) as (w, x, y, z).
+fn exp_map(v: [f32; 3]) -> [f64; 4] {
+    let v = v.map(f64::from);
+    let theta = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+    let k = if theta > 1e-12 {
+        theta.sin() / theta
+    } else {
+        1.0
+    };
+    [theta.cos(), v[0] * k, v[1] * k, v[2] * k]
+}
+
 /// Largest |int8 − float| of the raw outputs over the fixture scans, and
 /// the largest |float| output (for scale).
 fn int8_vs_float(cfg: ModelConfig, scans: usize) -> (f32, f32) {
@@ -30,9 +42,28 @@ fn int8_vs_float(cfg: ModelConfig, scans: usize) -> (f32, f32) {
     assert_eq!(back, q, "blob round trip");
     let int = IntModel::new(back);
     let (mut worst, mut scale) = (0.0f32, 0.0f32);
+    let (mut worst_m, mut worst_deg) = (0.0f64, 0.0f64);
     for image in &images {
         let f = model.forward(image).unwrap();
         let i = int.forward(image).unwrap();
+        // As a pose (std 1, mean 0 for seeded weights): metres and degrees.
+        let dp: f64 = f
+            .p_norm
+            .iter()
+            .zip(&i.p_norm)
+            .map(|(a, b)| f64::from(a - b).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        let (qa, qb) = (exp_map(f.log_q), exp_map(i.log_q));
+        let dot: f64 = qa
+            .iter()
+            .zip(&qb)
+            .map(|(a, b)| a * b)
+            .sum::<f64>()
+            .abs()
+            .min(1.0);
+        worst_m = worst_m.max(dp);
+        worst_deg = worst_deg.max(2.0 * dot.acos().to_degrees());
         for (a, b) in f
             .p_norm
             .iter()
@@ -45,8 +76,9 @@ fn int8_vs_float(cfg: ModelConfig, scans: usize) -> (f32, f32) {
         }
     }
     println!(
-        "{}: int8 vs float raw outputs, max |diff| {worst:.5} (largest |output| {scale:.4}, {:.2} %)",
+        "{}: int8 vs float over {} scans: raw outputs max |diff| {worst:.5} (largest |output| {scale:.4}, {:.2} %); pose: {worst_m:.4} m, {worst_deg:.3}°",
         cfg.name,
+        images.len(),
         100.0 * worst / scale
     );
     (worst, scale)

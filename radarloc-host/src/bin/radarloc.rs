@@ -437,7 +437,12 @@ fn cmd_pack(
         "{:>5}  {:<34} {:>12} {:>12} {:>12} {:>5} {:>10}\n",
         "group", "first producer", "min", "max", "scale", "zp", "clipped %"
     );
-    for (id, r) in ranges.iter().enumerate().filter(|(_, r)| r.count > 0) {
+    let int8 = |id: usize| g.buffers()[id].kind == radarloc_core::model::BufferKind::Int8;
+    for (id, r) in ranges
+        .iter()
+        .enumerate()
+        .filter(|&(id, r)| r.count > 0 && int8(id))
+    {
         let producer = g
             .ops()
             .iter()

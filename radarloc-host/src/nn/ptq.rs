@@ -195,7 +195,16 @@ pub fn buffer_quantization(g: &HostGraph, ranges: &[GroupRange]) -> Vec<BufferRe
         .iter()
         .map(|b| {
             let group = usize::from(b.group);
-            fixed[group].unwrap_or_else(|| quant_params(ranges[group].lo, ranges[group].hi))
+            match b.kind {
+                // f32 outputs: not int8, the record is a placeholder.
+                BufferKind::Output => BufferRecord {
+                    scale: 1.0,
+                    zero_point: 0,
+                },
+                BufferKind::Int8 => {
+                    fixed[group].unwrap_or_else(|| quant_params(ranges[group].lo, ranges[group].hi))
+                }
+            }
         })
         .collect()
 }
