@@ -179,6 +179,16 @@ impl FloatModel {
     }
 }
 
+/// The channel planes of `op`'s (concatenated) inputs, in channel order.
+pub(crate) fn input_planes<'a, T>(g: &HostGraph, bufs: &'a [Vec<T>], op: &Op) -> Vec<&'a [T]> {
+    let s = g.buffers()[usize::from(op.inputs[0].buffer)].shape;
+    op.inputs
+        .iter()
+        .filter(|v| v.is_some())
+        .flat_map(|v| view_data(g, bufs, *v).chunks_exact(s.plane()))
+        .collect()
+}
+
 /// The values of `view` (its channels' planes, contiguous in CHW).
 pub(crate) fn view_data<'a, T>(g: &HostGraph, bufs: &'a [Vec<T>], view: View) -> &'a [T] {
     let b = &g.buffers()[usize::from(view.buffer)];
@@ -209,21 +219,8 @@ pub(crate) fn run_op(
             broadcast,
             ..
         } => {
-            let s = shape_of(op.inputs[0]);
-            let (ih, iw) = (usize::from(s.h), usize::from(s.w));
-            let mut planes: Vec<&[f32]> = Vec::new();
-            for v in op.inputs.iter().filter(|v| v.is_some()) {
-                planes.extend(view_data(g, bufs, *v).chunks_exact(ih * iw));
-            }
-            let geometry = ConvGeometry {
-                ih,
-                iw,
-                oh,
-                ow,
-                k: usize::from(k),
-                stride: usize::from(stride),
-                pad: usize::from(pad),
-            };
+            let planes = input_planes(g, bufs, op);
+            let geometry = ConvGeometry::of(g, op, k, stride, pad);
             let mut y = conv2d(&planes, usize::from(broadcast), &p.weight, cout, &geometry);
             for (c, plane) in y.chunks_exact_mut(oh * ow).enumerate() {
                 for v in plane {
@@ -256,26 +253,12 @@ pub(crate) fn run_op(
                 })
                 .collect()
         }
-        OpKind::MaxPool { k, stride, pad } => pool(
-            input(0),
-            shape_of(op.inputs[0]),
-            oh,
-            ow,
-            k,
-            stride,
-            pad,
-            true,
-        ),
-        OpKind::AvgPool { k, stride } => pool(
-            input(0),
-            shape_of(op.inputs[0]),
-            oh,
-            ow,
-            k,
-            stride,
-            0,
-            false,
-        ),
+        OpKind::MaxPool { k, stride, pad } => {
+            pool(input(0), &ConvGeometry::of(g, op, k, stride, pad), true)
+        }
+        OpKind::AvgPool { k, stride } => {
+            pool(input(0), &ConvGeometry::of(g, op, k, stride, 0), false)
+        }
         OpKind::Upsample2x => {
             let s = shape_of(op.inputs[0]);
             let (ih, iw) = (usize::from(s.h), usize::from(s.w));
@@ -348,6 +331,21 @@ pub(crate) struct ConvGeometry {
 }
 
 impl ConvGeometry {
+    /// The window geometry of `op` (input = its first input view, output = its output view).
+    pub(crate) fn of(g: &HostGraph, op: &Op, k: u8, stride: u8, pad: u8) -> Self {
+        let i = g.buffers()[usize::from(op.inputs[0].buffer)].shape;
+        let o = g.buffers()[usize::from(op.output.buffer)].shape;
+        Self {
+            ih: usize::from(i.h),
+            iw: usize::from(i.w),
+            oh: usize::from(o.h),
+            ow: usize::from(o.w),
+            k: usize::from(k),
+            stride: usize::from(stride),
+            pad: usize::from(pad),
+        }
+    }
+
     /// Input coordinate of output `o` at tap `t`, if inside the input.
     pub(crate) fn tap(&self, o: usize, t: usize, size: usize) -> Option<usize> {
         (o * self.stride + t)
@@ -393,28 +391,10 @@ pub(crate) fn conv2d(
     y
 }
 
-#[allow(clippy::too_many_arguments)]
-pub(crate) fn pool(
-    x: &[f32],
-    s: radarloc_core::model::Shape,
-    oh: usize,
-    ow: usize,
-    k: u8,
-    stride: u8,
-    pad: u8,
-    max: bool,
-) -> Vec<f32> {
-    let (ih, iw) = (usize::from(s.h), usize::from(s.w));
-    let g = ConvGeometry {
-        ih,
-        iw,
-        oh,
-        ow,
-        k: usize::from(k),
-        stride: usize::from(stride),
-        pad: usize::from(pad),
-    };
-    let mut y = Vec::with_capacity(usize::from(s.c) * oh * ow);
+/// Max or average pooling of every plane of `x`.
+pub(crate) fn pool(x: &[f32], g: &ConvGeometry, max: bool) -> Vec<f32> {
+    let (ih, iw, oh, ow) = (g.ih, g.iw, g.oh, g.ow);
+    let mut y = Vec::with_capacity(x.len() / (ih * iw) * oh * ow);
     for plane in x.chunks_exact(ih * iw) {
         for oy in 0..oh {
             for ox in 0..ow {

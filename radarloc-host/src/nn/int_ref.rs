@@ -7,7 +7,7 @@ use radarloc_core::blob::format::ADD_LEFT_SHIFT;
 use radarloc_core::blob::BufferRecord;
 use radarloc_core::model::graph::{BufferKind, Op, OpKind, Tag, View};
 
-use super::float_ref::{view_data, ConvGeometry, RawOutput};
+use super::float_ref::{input_planes, view_data, ConvGeometry, RawOutput};
 use super::ptq::{QuantModel, QuantOp};
 use super::tflite::{multiply_by_quantized_multiplier as mbqm, rounded_mean};
 use super::{host_graph, HostGraph, ModelError};
@@ -158,21 +158,9 @@ impl IntModel {
                 relu,
                 ..
             } => {
-                let s = shape_of(op.inputs[0]);
-                let (ih, iw) = (usize::from(s.h), usize::from(s.w));
-                let mut planes: Vec<&[i8]> = Vec::new();
-                for v in op.inputs.iter().filter(|v| v.is_some()) {
-                    planes.extend(view_data(g, bufs, *v).chunks_exact(ih * iw));
-                }
-                let cg = ConvGeometry {
-                    ih,
-                    iw,
-                    oh,
-                    ow,
-                    k: usize::from(k),
-                    stride: usize::from(stride),
-                    pad: usize::from(pad),
-                };
+                let planes = input_planes(g, bufs, op);
+                let cg = ConvGeometry::of(g, op, k, stride, pad);
+                let (ih, iw) = (cg.ih, cg.iw);
                 let kk = cg.k * cg.k;
                 let cin = planes.len();
                 let mut y = Vec::with_capacity(cout * oh * ow);
@@ -223,17 +211,8 @@ impl IntModel {
                     OpKind::AvgPool { k, stride } => (k, stride, 0, false),
                     _ => unreachable!("matched above"),
                 };
-                let s = shape_of(op.inputs[0]);
-                let (ih, iw) = (usize::from(s.h), usize::from(s.w));
-                let cg = ConvGeometry {
-                    ih,
-                    iw,
-                    oh,
-                    ow,
-                    k: usize::from(k),
-                    stride: usize::from(stride),
-                    pad: usize::from(pad),
-                };
+                let cg = ConvGeometry::of(g, op, k, stride, pad);
+                let (ih, iw) = (cg.ih, cg.iw);
                 let mut y = Vec::with_capacity(cout * oh * ow);
                 for plane in input(0).chunks_exact(ih * iw) {
                     for oy in 0..oh {

@@ -306,48 +306,10 @@ fn int_ops_match_float_ops(cfg: radarloc_core::model::ModelConfig) {
                 ..
             } => {
                 (*bn, *broadcast, *bias) = (false, 1, true);
-                let per = qop.weights.len() / usize::from(op.output.c);
-                let sw: Vec<f32> = (0..usize::from(op.output.c))
-                    .map(|c| {
-                        qop.dequant
-                            .get(c)
-                            .map_or_else(|| dequant_scale(qop, c, s_in, out_q.scale), |d| d / s_in)
-                    })
-                    .collect();
-                p.weight = qop
-                    .weights
-                    .iter()
-                    .enumerate()
-                    .map(|(i, &x)| f32::from(x) * sw[i / per])
-                    .collect();
-                p.bias = qop
-                    .bias
-                    .iter()
-                    .zip(&sw)
-                    .map(|(&b, s)| b as f32 * s_in * s)
-                    .collect();
+                p = dequantized_linear(qop, usize::from(op.output.c), s_in, out_q.scale);
             }
             OpKind::FullyConnected { .. } => {
-                let per = qop.weights.len() / usize::from(op.output.c);
-                let sw: Vec<f32> = (0..usize::from(op.output.c))
-                    .map(|c| {
-                        qop.dequant
-                            .get(c)
-                            .map_or_else(|| dequant_scale(qop, c, s_in, out_q.scale), |d| d / s_in)
-                    })
-                    .collect();
-                p.weight = qop
-                    .weights
-                    .iter()
-                    .enumerate()
-                    .map(|(i, &x)| f32::from(x) * sw[i / per])
-                    .collect();
-                p.bias = qop
-                    .bias
-                    .iter()
-                    .zip(&sw)
-                    .map(|(&b, s)| b as f32 * s_in * s)
-                    .collect();
+                p = dequantized_linear(qop, usize::from(op.output.c), s_in, out_q.scale)
             }
             OpKind::Affine { .. } => {
                 let sw: Vec<f32> = (0..qop.weights.len())
@@ -410,6 +372,38 @@ fn int_ops_match_float_ops(cfg: radarloc_core::model::ModelConfig) {
         "{}: worst int8-vs-float op error {worst:.3} quantization steps",
         cfg.name
     );
+}
+
+/// Float weights and biases of a conv/FC from its int8 tensors.
+fn dequantized_linear(
+    qop: &super::ptq::QuantOp,
+    cout: usize,
+    s_in: f32,
+    s_out: f32,
+) -> FloatParams {
+    let per = qop.weights.len() / cout;
+    let sw: Vec<f32> = (0..cout)
+        .map(|c| {
+            qop.dequant
+                .get(c)
+                .map_or_else(|| dequant_scale(qop, c, s_in, s_out), |d| d / s_in)
+        })
+        .collect();
+    FloatParams {
+        weight: qop
+            .weights
+            .iter()
+            .enumerate()
+            .map(|(i, &x)| f32::from(x) * sw[i / per])
+            .collect(),
+        bias: qop
+            .bias
+            .iter()
+            .zip(&sw)
+            .map(|(&b, s)| b as f32 * s_in * s)
+            .collect(),
+        bn: None,
+    }
 }
 
 /// s_w[c] recovered from the multiplier: M = s_in·s_w/s_out.
