@@ -130,6 +130,9 @@ pub fn decode_blob(blob: &[u8]) -> Result<DecodedBlob<'_>, ModelError> {
     if u16::from_le_bytes([blob[4], blob[5]]) != VERSION {
         return Err(err("unsupported format version"));
     }
+    if u16::from_le_bytes([blob[6], blob[7]]) != 0 {
+        return Err(err("unknown flags"));
+    }
     let (body, crc) = blob.split_at(blob.len() - CRC_BYTES);
     if crc32fast::hash(body) != u32::from_le_bytes([crc[0], crc[1], crc[2], crc[3]]) {
         return Err(err("CRC mismatch"));
