@@ -1,6 +1,7 @@
 //! The RadarLoc network: compile-time configuration, its layer graph and
 //! what it costs.
 
+pub mod arena;
 pub mod config;
 pub mod cost;
 pub mod graph;
@@ -18,6 +19,11 @@ pub type MicroGraph = Graph<{ MICRO_SIZE.0 }, { MICRO_SIZE.1 }>;
 /// The MICRO graph, lowered at compile time.
 pub const MICRO_GRAPH: MicroGraph = lower(&MICRO);
 
+/// MICRO's arena plan.
+pub const MICRO_ARENA: arena::ArenaPlan<{ MICRO_SIZE.1 }> = MICRO_GRAPH.plan_arena();
+/// Bytes of MICRO's activation arena (declare `static mut ARENA: [u8; MICRO_ARENA_BYTES]`).
+pub const MICRO_ARENA_BYTES: usize = MICRO_ARENA.size;
+
 /// (ops, buffers) of the PAPER graph.
 pub const PAPER_SIZE: (usize, usize) = graph_size(&PAPER);
 /// The PAPER graph type.
@@ -27,3 +33,7 @@ pub const PAPER_GRAPH: PaperGraph = lower(&PAPER);
 
 #[cfg(test)]
 mod tests;
+/// PAPER's arena plan.
+pub const PAPER_ARENA: arena::ArenaPlan<{ PAPER_SIZE.1 }> = PAPER_GRAPH.plan_arena();
+/// Bytes of PAPER's activation arena.
+pub const PAPER_ARENA_BYTES: usize = PAPER_ARENA.size;

@@ -31,3 +31,46 @@ fn presets_lower_without_overflow() {
         );
     }
 }
+
+/// No two buffers whose lifetimes overlap may share arena bytes.
+fn check_plan<const O: usize, const B: usize>(g: &Graph<O, B>, plan: &arena::ArenaPlan<B>) {
+    let n = g.buffer_count();
+    for a in 0..n {
+        for b in a + 1..n {
+            let (Some((fa, la)), Some((fb, lb))) = (g.lifetime(a as u16), g.lifetime(b as u16))
+            else {
+                continue;
+            };
+            let (sa, sb) = (g.buffer_bytes(a as u16), g.buffer_bytes(b as u16));
+            if sa == 0 || sb == 0 || la < fb || lb < fa {
+                continue;
+            }
+            let (oa, ob) = (plan.offsets[a], plan.offsets[b]);
+            assert!(
+                oa + sa <= ob || ob + sb <= oa,
+                "buffers {a} and {b} overlap"
+            );
+        }
+        assert!(plan.offsets[a] + g.buffer_bytes(a as u16) <= plan.size);
+    }
+}
+
+#[test]
+fn arena_plans_are_valid_and_near_the_lower_bound() {
+    check_plan(&MICRO_GRAPH, &MICRO_ARENA);
+    check_plan(&PAPER_GRAPH, &PAPER_ARENA);
+    for (name, arena, bound) in [
+        ("MICRO", MICRO_ARENA_BYTES, MICRO_GRAPH.peak_live_bytes()),
+        ("PAPER", PAPER_ARENA_BYTES, PAPER_GRAPH.peak_live_bytes()),
+    ] {
+        println!(
+            "{name}: arena {arena} bytes, lower bound {bound} ({:.2} %)",
+            100.0 * arena as f64 / bound as f64 - 100.0
+        );
+        assert!(arena >= bound);
+        assert!(
+            arena * 10 <= bound * 11,
+            "{name}: arena {arena} more than 10 % above {bound}"
+        );
+    }
+}

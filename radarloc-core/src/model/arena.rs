@@ -1,0 +1,104 @@
+//! Liveness-planned activation arena, computed by `const fn`.
+//!
+//! Every int8 buffer is live from the first op that touches it to the last.
+//! Buffers are placed largest first, each at the lowest 4-byte-aligned
+//! offset that does not overlap any already placed buffer whose lifetime
+//! overlaps its own (the greedy-by-size plan of TFLite Micro's arena
+//! planner). The result is compared with [`Graph::peak_live_bytes`], the
+//! lower bound no plan can beat.
+
+#![allow(clippy::indexing_slicing)] // const fns; indices bounded by the graph's counts
+
+use super::graph::Graph;
+
+/// Alignment of every buffer in the arena, bytes.
+pub const ARENA_ALIGN: usize = 4;
+
+/// Where each buffer lives in the arena.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ArenaPlan<const B: usize> {
+    /// Byte offset of buffer `i` (0 for buffers not in the arena).
+    pub offsets: [usize; B],
+    /// Arena bytes the plan needs.
+    pub size: usize,
+}
+
+const fn round_up(n: usize) -> usize {
+    n.div_ceil(ARENA_ALIGN) * ARENA_ALIGN
+}
+
+impl<const O: usize, const B: usize> Graph<O, B> {
+    /// The arena plan of this graph.
+    pub const fn plan_arena(&self) -> ArenaPlan<B> {
+        let n = if self.buffer_count() < B {
+            self.buffer_count()
+        } else {
+            B
+        };
+        let mut size = [0usize; B];
+        let mut first = [0usize; B];
+        let mut last = [0usize; B];
+        let mut order = [0usize; B];
+        let mut i = 0;
+        while i < n {
+            size[i] = round_up(self.buffer_bytes(i as u16));
+            if let Some((f, l)) = self.lifetime(i as u16) {
+                first[i] = f;
+                last[i] = l;
+            } else {
+                size[i] = 0;
+            }
+            order[i] = i;
+            i += 1;
+        }
+        // Largest first (insertion sort; ties by index keep the plan deterministic).
+        i = 1;
+        while i < n {
+            let mut j = i;
+            while j > 0 && size[order[j - 1]] < size[order[j]] {
+                let t = order[j - 1];
+                order[j - 1] = order[j];
+                order[j] = t;
+                j -= 1;
+            }
+            i += 1;
+        }
+        let mut offsets = [0usize; B];
+        let mut placed = [false; B];
+        let mut total = 0;
+        let mut k = 0;
+        while k < n {
+            let b = order[k];
+            k += 1;
+            if size[b] == 0 {
+                continue;
+            }
+            let mut candidate = 0;
+            let mut moved = true;
+            while moved {
+                moved = false;
+                let mut p = 0;
+                while p < n {
+                    let lifetimes_overlap = placed[p] && first[p] <= last[b] && first[b] <= last[p];
+                    if lifetimes_overlap
+                        && candidate < offsets[p] + size[p]
+                        && offsets[p] < candidate + size[b]
+                    {
+                        candidate = offsets[p] + size[p];
+                        moved = true;
+                    }
+                    p += 1;
+                }
+            }
+            offsets[b] = candidate;
+            placed[b] = true;
+            if candidate + size[b] > total {
+                total = candidate + size[b];
+            }
+        }
+        ArenaPlan {
+            offsets,
+            size: total,
+        }
+    }
+}
