@@ -146,18 +146,7 @@ impl FloatModel {
         hook: &mut dyn FnMut(usize, &Op, &[f32]),
     ) -> Result<RawOutput, ModelError> {
         let g = &*self.graph;
-        let w = usize::from(self.cfg.input.width);
-        if image.len() != w * w {
-            return Err(ModelError::Config {
-                name: self.cfg.name.into(),
-                message: format!("input image of {} bytes, expected {}", image.len(), w * w),
-            });
-        }
-        let mut bufs: Vec<Vec<f32>> = g
-            .buffers()
-            .iter()
-            .map(|b| vec![0.0; b.shape.elems()])
-            .collect();
+        let mut bufs: Vec<Vec<f32>> = zeroed_buffers(&self.cfg, g, image)?;
         let mut out = RawOutput::default();
         for (index, op) in g.ops().iter().enumerate() {
             let p = &self.params[index];
@@ -177,6 +166,25 @@ impl FloatModel {
         }
         Ok(out)
     }
+}
+
+/// One zeroed vector per graph buffer, after checking `image` is one input image.
+pub(crate) fn zeroed_buffers<T: Default + Clone>(
+    cfg: &ModelConfig,
+    g: &HostGraph,
+    image: &[u8],
+) -> Result<Vec<Vec<T>>, ModelError> {
+    let w = usize::from(cfg.input.width);
+    if image.len() != w * w {
+        return Err(ModelError::Config {
+            name: cfg.name.into(),
+            message: format!("input image of {} bytes, expected {}", image.len(), w * w),
+        });
+    }
+    Ok(g.buffers()
+        .iter()
+        .map(|b| vec![T::default(); b.shape.elems()])
+        .collect())
 }
 
 /// The channel planes of `op`'s (concatenated) inputs, in channel order.

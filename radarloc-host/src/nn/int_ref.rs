@@ -7,7 +7,7 @@ use radarloc_core::blob::format::ADD_LEFT_SHIFT;
 use radarloc_core::blob::BufferRecord;
 use radarloc_core::model::graph::{BufferKind, Op, OpKind, Tag, View};
 
-use super::float_ref::{input_planes, view_data, ConvGeometry, RawOutput};
+use super::float_ref::{input_planes, view_data, zeroed_buffers, ConvGeometry, RawOutput};
 use super::ptq::{QuantModel, QuantOp};
 use super::tflite::{multiply_by_quantized_multiplier as mbqm, rounded_mean};
 use super::{host_graph, HostGraph, ModelError};
@@ -76,18 +76,7 @@ impl IntModel {
         hook: &mut dyn FnMut(usize, &Op, LayerOutput<'_>),
     ) -> Result<RawOutput, ModelError> {
         let g = &*self.graph;
-        let w = usize::from(self.model.cfg.input.width);
-        if image.len() != w * w {
-            return Err(ModelError::Config {
-                name: self.model.cfg.name.into(),
-                message: format!("input image of {} bytes, expected {}", image.len(), w * w),
-            });
-        }
-        let mut bufs: Vec<Vec<i8>> = g
-            .buffers()
-            .iter()
-            .map(|b| vec![0; b.shape.elems()])
-            .collect();
+        let mut bufs: Vec<Vec<i8>> = zeroed_buffers(&self.model.cfg, g, image)?;
         let mut out = RawOutput::default();
         for (index, op) in g.ops().iter().enumerate() {
             let q = &self.model.ops[index];
