@@ -40,6 +40,9 @@ pub enum Error {
     /// The lookup table was built for a different scan geometry than the data
     /// it is applied to.
     GeometryMismatch,
+    /// A [`ModelConfig`](crate::model::ModelConfig) breaks an assumption of
+    /// the graph lowering (see `ModelConfig::check`).
+    InvalidConfig,
     /// A raw azimuth row has the wrong number of bytes.
     RowLength {
         /// Bytes a row of this geometry has (11 metadata + range bins).
@@ -89,6 +92,7 @@ impl fmt::Display for Error {
             Error::GeometryMismatch => {
                 f.write_str("lookup table was built for another scan geometry")
             }
+            Error::InvalidConfig => f.write_str("invalid model configuration"),
             Error::RowLength { expected, actual } => {
                 write!(f, "azimuth row of {actual} bytes, expected {expected}")
             }

@@ -221,6 +221,18 @@ pub fn preset(name: &str) -> Option<ModelConfig> {
         .copied()
 }
 
+#[allow(clippy::indexing_slicing)] // const fn, i < len
+const fn all_nonzero_u16(v: &[u16]) -> bool {
+    let mut i = 0;
+    while i < v.len() {
+        if v[i] == 0 {
+            return false;
+        }
+        i += 1;
+    }
+    true
+}
+
 /// Largest canonical encoding of a configuration, bytes.
 pub const CONFIG_BYTES_MAX: usize = 256;
 
@@ -341,6 +353,56 @@ impl ModelConfig {
             i += 1;
         }
         h
+    }
+
+    /// Checks what lowering assumes: a valid input grid, attention levels in
+    /// `1..=MAX_LEVELS` with non-zero widths and an input divisible by
+    /// 2^(levels−1), non-empty encoder stages, non-zero channel counts and
+    /// head widths. The presets pass; a custom configuration should be
+    /// checked once before use.
+    #[allow(clippy::indexing_slicing)] // const fn, i < len
+    pub const fn check(&self) -> Result<(), crate::Error> {
+        if self.input.check().is_err() || self.features == 0 {
+            return Err(crate::Error::InvalidConfig);
+        }
+        let widths: &[u16] = match self.attention {
+            Attention::None => &[],
+            Attention::UNet { widths } | Attention::UNetPlusPlus { widths } => {
+                if widths.is_empty() || widths.len() > super::graph::MAX_LEVELS {
+                    return Err(crate::Error::InvalidConfig);
+                }
+                widths
+            }
+        };
+        if !widths.is_empty() && self.input.width % (1 << (widths.len() - 1)) != 0 {
+            return Err(crate::Error::InvalidConfig);
+        }
+        if !all_nonzero_u16(widths) || !all_nonzero_u16(self.head_hidden) {
+            return Err(crate::Error::InvalidConfig);
+        }
+        let ok = match self.encoder {
+            Encoder::DenseNet(d) => {
+                d.stem_channels > 0
+                    && d.stem_kernel > 0
+                    && d.stem_stride > 0
+                    && !d.blocks.is_empty()
+                    && d.growth > 0
+                    && d.compression_percent > 0
+                    && d.compression_percent <= 100
+            }
+            Encoder::ResNet(r) => {
+                r.stem_channels > 0
+                    && r.stem_kernel > 0
+                    && r.stem_stride > 0
+                    && !r.stages.is_empty()
+                    && r.stages.len() == r.widths.len()
+                    && all_nonzero_u16(r.widths)
+            }
+        };
+        if !ok {
+            return Err(crate::Error::InvalidConfig);
+        }
+        Ok(())
     }
 
     /// The configuration with another attention module (for ablations).

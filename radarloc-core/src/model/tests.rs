@@ -74,3 +74,39 @@ fn arena_plans_are_valid_and_near_the_lower_bound() {
         );
     }
 }
+
+#[test]
+fn presets_pass_the_config_check_and_broken_configs_fail() {
+    for cfg in PRESETS {
+        assert_eq!(cfg.check(), Ok(()), "{}", cfg.name);
+    }
+    let bad = [
+        ModelConfig {
+            features: 0,
+            ..MICRO
+        },
+        MICRO.with_attention(Attention::UNetPlusPlus { widths: &[] }),
+        MICRO.with_attention(Attention::UNetPlusPlus { widths: &[4, 0] }),
+        // 64 is not divisible by 2^7.
+        MICRO.with_attention(Attention::UNetPlusPlus { widths: &[1; 8] }),
+        ModelConfig {
+            head_hidden: &[0],
+            ..MICRO
+        },
+        ModelConfig {
+            input: crate::CartesianGrid::new(0, 1.0),
+            ..MICRO
+        },
+        MICRO.with_encoder(Encoder::ResNet(ResNetConfig {
+            stem_channels: 8,
+            stem_kernel: 3,
+            stem_stride: 1,
+            stem_pool: false,
+            stages: &[1, 1],
+            widths: &[8],
+        })),
+    ];
+    for cfg in bad {
+        assert_eq!(cfg.check(), Err(crate::Error::InvalidConfig), "{cfg:?}");
+    }
+}

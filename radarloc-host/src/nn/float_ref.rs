@@ -71,6 +71,10 @@ pub struct FloatModel {
 impl FloatModel {
     /// Binds `weights` to `cfg`, checking every tensor's presence and shape.
     pub fn new(cfg: ModelConfig, weights: Weights) -> Result<Self, ModelError> {
+        cfg.check().map_err(|e| ModelError::Config {
+            name: cfg.name.into(),
+            message: e.to_string(),
+        })?;
         let graph = host_graph(&cfg);
         if graph.overflowed() {
             return Err(ModelError::Config {
