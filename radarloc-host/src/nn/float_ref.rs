@@ -271,20 +271,7 @@ pub(crate) fn run_op(
         OpKind::AvgPool { k, stride } => {
             pool(input(0), &ConvGeometry::of(g, op, k, stride, 0), false)
         }
-        OpKind::Upsample2x => {
-            let s = shape_of(op.inputs[0]);
-            let (ih, iw) = (usize::from(s.h), usize::from(s.w));
-            let x = input(0);
-            let mut y = Vec::with_capacity(cout * oh * ow);
-            for c in 0..cout {
-                for oy in 0..oh {
-                    for ox in 0..ow {
-                        y.push(x[c * ih * iw + (oy / 2) * iw + ox / 2]);
-                    }
-                }
-            }
-            y
-        }
+        OpKind::Upsample2x => upsample2x(input(0), &ConvGeometry::of(g, op, 1, 1, 0)),
         OpKind::Mean { groups } => {
             let x = input(0);
             let n = cout * oh * ow;
@@ -358,6 +345,18 @@ impl ConvGeometry {
         }
     }
 
+    /// The in-bounds taps of output pixel (oy, ox): (tap index ky·k + kx,
+    /// input index iy·iw + ix); padding taps are skipped.
+    pub(crate) fn taps(&self, oy: usize, ox: usize) -> impl Iterator<Item = (usize, usize)> + '_ {
+        (0..self.k).flat_map(move |ky| {
+            (0..self.k).filter_map(move |kx| {
+                let iy = self.tap(oy, ky, self.ih)?;
+                let ix = self.tap(ox, kx, self.iw)?;
+                Some((ky * self.k + kx, iy * self.iw + ix))
+            })
+        })
+    }
+
     /// Input coordinate of output `o` at tap `t`, if inside the input.
     pub(crate) fn tap(&self, o: usize, t: usize, size: usize) -> Option<usize> {
         (o * self.stride + t)
@@ -403,6 +402,18 @@ pub(crate) fn conv2d(
     y
 }
 
+/// Nearest-neighbour ×2 upsampling of every plane of `x` (output pixel
+/// (oy, ox) takes input (oy/2, ox/2)).
+pub(crate) fn upsample2x<T: Copy>(x: &[T], g: &ConvGeometry) -> Vec<T> {
+    let mut y = Vec::with_capacity(x.len() / (g.ih * g.iw) * g.oh * g.ow);
+    for plane in x.chunks_exact(g.ih * g.iw) {
+        for oy in 0..g.oh {
+            y.extend((0..g.ow).map(|ox| plane[(oy / 2) * g.iw + ox / 2]));
+        }
+    }
+    y
+}
+
 /// Max or average pooling of every plane of `x`.
 pub(crate) fn pool(x: &[f32], g: &ConvGeometry, max: bool) -> Vec<f32> {
     let (ih, iw, oh, ow) = (g.ih, g.iw, g.oh, g.ow);
@@ -411,17 +422,12 @@ pub(crate) fn pool(x: &[f32], g: &ConvGeometry, max: bool) -> Vec<f32> {
         for oy in 0..oh {
             for ox in 0..ow {
                 let mut acc = if max { f32::NEG_INFINITY } else { 0.0 };
-                for ky in 0..g.k {
-                    let Some(iy) = g.tap(oy, ky, ih) else {
-                        continue;
+                for (_, i) in g.taps(oy, ox) {
+                    acc = if max {
+                        acc.max(plane[i])
+                    } else {
+                        acc + plane[i]
                     };
-                    for kx in 0..g.k {
-                        let Some(ix) = g.tap(ox, kx, iw) else {
-                            continue;
-                        };
-                        let v = plane[iy * iw + ix];
-                        acc = if max { acc.max(v) } else { acc + v };
-                    }
                 }
                 y.push(if max { acc } else { acc / (g.k * g.k) as f32 });
             }

@@ -7,7 +7,9 @@ use radarloc_core::blob::format::ADD_LEFT_SHIFT;
 use radarloc_core::blob::BufferRecord;
 use radarloc_core::model::graph::{BufferKind, Op, OpKind, Tag, View};
 
-use super::float_ref::{input_planes, view_data, zeroed_buffers, ConvGeometry, RawOutput};
+use super::float_ref::{
+    input_planes, upsample2x, view_data, zeroed_buffers, ConvGeometry, RawOutput,
+};
 use super::ptq::{QuantModel, QuantOp};
 use super::tflite::{multiply_by_quantized_multiplier as mbqm, rounded_mean};
 use super::{host_graph, HostGraph, ModelError};
@@ -149,7 +151,6 @@ impl IntModel {
             } => {
                 let planes = input_planes(g, bufs, op);
                 let cg = ConvGeometry::of(g, op, k, stride, pad);
-                let (ih, iw) = (cg.ih, cg.iw);
                 let kk = cg.k * cg.k;
                 let cin = planes.len();
                 let mut y = Vec::with_capacity(cout * oh * ow);
@@ -158,19 +159,9 @@ impl IntModel {
                         for ox in 0..ow {
                             let mut acc = q.bias[co];
                             for (ci, plane) in planes.iter().enumerate() {
-                                for ky in 0..cg.k {
-                                    let Some(iy) = cg.tap(oy, ky, ih) else {
-                                        continue;
-                                    };
-                                    for kx in 0..cg.k {
-                                        let Some(ix) = cg.tap(ox, kx, iw) else {
-                                            continue;
-                                        };
-                                        let w = i32::from(
-                                            q.weights[(co * cin + ci) * kk + ky * cg.k + kx],
-                                        );
-                                        acc += w * (i32::from(plane[iy * iw + ix]) - zi);
-                                    }
+                                for (t, i) in cg.taps(oy, ox) {
+                                    let w = i32::from(q.weights[(co * cin + ci) * kk + t]);
+                                    acc += w * (i32::from(plane[i]) - zi);
                                 }
                             }
                             y.push(requant(acc, co, relu));
@@ -208,19 +199,11 @@ impl IntModel {
                         for ox in 0..ow {
                             let mut max = i32::MIN;
                             let (mut sum, mut count) = (0i32, 0i32);
-                            for ky in 0..cg.k {
-                                let Some(iy) = cg.tap(oy, ky, ih) else {
-                                    continue;
-                                };
-                                for kx in 0..cg.k {
-                                    let Some(ix) = cg.tap(ox, kx, iw) else {
-                                        continue;
-                                    };
-                                    let v = i32::from(plane[iy * iw + ix]);
-                                    max = max.max(v);
-                                    sum += v;
-                                    count += 1;
-                                }
+                            for (_, i) in cg.taps(oy, ox) {
+                                let v = i32::from(plane[i]);
+                                max = max.max(v);
+                                sum += v;
+                                count += 1;
                             }
                             y.push(if is_max {
                                 max as i8
@@ -244,21 +227,10 @@ impl IntModel {
                     })
                     .collect()
             }
-            OpKind::Upsample2x => {
-                let s = shape_of(op.inputs[0]);
-                let (ih, iw) = (usize::from(s.h), usize::from(s.w));
-                let x = input(0);
-                let mut y = Vec::with_capacity(cout * oh * ow);
-                for c in 0..cout {
-                    for oy in 0..oh {
-                        for ox in 0..ow {
-                            let v = i32::from(x[c * ih * iw + (oy / 2) * iw + ox / 2]) - zi;
-                            y.push(requant(v, 0, false));
-                        }
-                    }
-                }
-                y
-            }
+            OpKind::Upsample2x => upsample2x(input(0), &ConvGeometry::of(g, op, 1, 1, 0))
+                .into_iter()
+                .map(|v| requant(i32::from(v) - zi, 0, false))
+                .collect(),
             OpKind::Mean { groups } => {
                 let x = input(0);
                 let n = cout * oh * ow;
