@@ -70,6 +70,151 @@ pub enum Error {
         /// Azimuths per turn.
         azimuths: u16,
     },
+    /// A kernel's operands disagree with the dims it was given (a custom
+    /// graph whose shapes do not fit its ops).
+    OperandShape,
+    /// A graph is inconsistent: a view outside its buffer, an op reading
+    /// its own output, a buffer outside the arena, or capacities too small.
+    InvalidGraph,
+    /// The activation arena handed to the interpreter is too small.
+    ArenaTooSmall {
+        /// Bytes the plan needs.
+        needed: usize,
+        /// Bytes passed.
+        actual: usize,
+    },
+    /// The blob is shorter than its prefix says (or than the prefix itself).
+    BlobTruncated {
+        /// Bytes the blob should have.
+        expected: usize,
+        /// Bytes passed.
+        actual: usize,
+    },
+    /// The blob is longer than its prefix says.
+    BlobTrailingBytes {
+        /// Bytes the blob should have.
+        expected: usize,
+        /// Bytes passed.
+        actual: usize,
+    },
+    /// The first four bytes are not `RLMB`.
+    BadMagic,
+    /// A format version this reader does not know.
+    UnsupportedVersion {
+        /// Version found.
+        found: u16,
+    },
+    /// Flags this reader does not know (must be 0).
+    UnknownFlags {
+        /// Flags found.
+        found: u16,
+    },
+    /// The header length points past the payload start or the blob end.
+    HeaderLength,
+    /// The CRC-32 over the blob does not match its last four bytes.
+    CrcMismatch {
+        /// CRC stored in the blob.
+        stored: u32,
+        /// CRC computed over the blob.
+        computed: u32,
+    },
+    /// The header is not a valid postcard `BlobHeader`, or does not use all
+    /// its bytes.
+    HeaderDecode,
+    /// The header's payload length disagrees with the blob length.
+    PayloadLength,
+    /// The blob was packed for another network configuration (fingerprint
+    /// or configuration bytes differ from the compiled one).
+    ConfigMismatch {
+        /// Fingerprint in the blob.
+        found: u64,
+        /// Fingerprint of the compiled configuration.
+        expected: u64,
+    },
+    /// The blob's Cartesian grid is not the configuration's input grid.
+    GridMismatch,
+    /// Translation mean or standard deviation not finite, or a std ≤ 0.
+    BadNormalization,
+    /// The buffer table does not have one 8-byte record per graph buffer.
+    BufferTable,
+    /// A buffer record is malformed: scale not finite and positive, reserved
+    /// bytes not zero, a zero point the op requires otherwise (the input's
+    /// −128, a pool's input), or members of one quantization group differ.
+    BadQuantization {
+        /// Buffer index.
+        buffer: u16,
+    },
+    /// The tensor table is not a whole number of 20-byte records.
+    TensorTable,
+    /// Tensor records are not strictly increasing in (op, role).
+    TensorOrder {
+        /// Op of the record out of order.
+        op: u16,
+    },
+    /// A tensor record has a role code this reader does not know.
+    UnknownRole {
+        /// Op index.
+        op: u16,
+        /// Role code found.
+        role: u8,
+    },
+    /// A tensor's dtype is not the one its role fixes.
+    DTypeMismatch {
+        /// Op index.
+        op: u16,
+        /// Role code.
+        role: u8,
+    },
+    /// A tensor's offset is not a multiple of 16.
+    TensorMisaligned {
+        /// Op index.
+        op: u16,
+        /// Role code.
+        role: u8,
+    },
+    /// A tensor extends past the payload.
+    TensorOutOfBounds {
+        /// Op index.
+        op: u16,
+        /// Role code.
+        role: u8,
+    },
+    /// A tensor for an op that does not exist or does not take that role.
+    UnexpectedTensor {
+        /// Op index.
+        op: u16,
+        /// Role code.
+        role: u8,
+    },
+    /// An op lacks a tensor its kind needs.
+    MissingTensor {
+        /// Op index.
+        op: u16,
+        /// Role code.
+        role: u8,
+    },
+    /// A tensor's length or dims are not what its op needs.
+    TensorShape {
+        /// Op index.
+        op: u16,
+        /// Role code.
+        role: u8,
+    },
+    /// A requantization shift outside [−31, 30].
+    ShiftRange {
+        /// Op index.
+        op: u16,
+    },
+    /// A negative Q31 multiplier.
+    MultiplierRange {
+        /// Op index.
+        op: u16,
+    },
+    /// A dequantization factor that is not finite.
+    BadDequant {
+        /// Op index.
+        op: u16,
+    },
 }
 
 impl fmt::Display for Error {
@@ -105,6 +250,64 @@ impl fmt::Display for Error {
             Error::TurnIncomplete { received, azimuths } => {
                 write!(f, "turn incomplete: {received} of {azimuths} azimuth rows")
             }
+            Error::OperandShape => f.write_str("kernel operands do not match their dims"),
+            Error::InvalidGraph => f.write_str("inconsistent layer graph"),
+            Error::ArenaTooSmall { needed, actual } => {
+                write!(f, "arena of {actual} bytes, the plan needs {needed}")
+            }
+            Error::BlobTruncated { expected, actual } => {
+                write!(f, "blob truncated: {actual} bytes of {expected}")
+            }
+            Error::BlobTrailingBytes { expected, actual } => {
+                write!(f, "blob has {actual} bytes, its prefix says {expected}")
+            }
+            Error::BadMagic => f.write_str("not a RadarLoc model blob (magic)"),
+            Error::UnsupportedVersion { found } => {
+                write!(f, "unsupported blob format version {found}")
+            }
+            Error::UnknownFlags { found } => write!(f, "unknown blob flags {found:#06x}"),
+            Error::HeaderLength => f.write_str("blob header length out of range"),
+            Error::CrcMismatch { stored, computed } => {
+                write!(f, "blob CRC {computed:#010x}, stored {stored:#010x}")
+            }
+            Error::HeaderDecode => f.write_str("blob header does not decode"),
+            Error::PayloadLength => {
+                f.write_str("blob payload length disagrees with the blob length")
+            }
+            Error::ConfigMismatch { found, expected } => write!(
+                f,
+                "blob is for configuration {found:#018x}, compiled {expected:#018x}"
+            ),
+            Error::GridMismatch => f.write_str("blob grid differs from the configuration's input"),
+            Error::BadNormalization => f.write_str("blob translation mean/std invalid"),
+            Error::BufferTable => f.write_str("blob buffer table does not match the graph"),
+            Error::BadQuantization { buffer } => {
+                write!(f, "buffer {buffer}: invalid quantization record")
+            }
+            Error::TensorTable => f.write_str("blob tensor table is not whole records"),
+            Error::TensorOrder { op } => write!(f, "op {op}: tensor records out of order"),
+            Error::UnknownRole { op, role } => write!(f, "op {op}: unknown tensor role {role}"),
+            Error::DTypeMismatch { op, role } => {
+                write!(f, "op {op}: role {role} has the wrong dtype")
+            }
+            Error::TensorMisaligned { op, role } => {
+                write!(f, "op {op}: role {role} offset not 16-byte aligned")
+            }
+            Error::TensorOutOfBounds { op, role } => {
+                write!(f, "op {op}: role {role} extends past the payload")
+            }
+            Error::UnexpectedTensor { op, role } => {
+                write!(f, "op {op}: unexpected tensor of role {role}")
+            }
+            Error::MissingTensor { op, role } => {
+                write!(f, "op {op}: missing tensor of role {role}")
+            }
+            Error::TensorShape { op, role } => {
+                write!(f, "op {op}: role {role} has the wrong shape")
+            }
+            Error::ShiftRange { op } => write!(f, "op {op}: shift outside [-31, 30]"),
+            Error::MultiplierRange { op } => write!(f, "op {op}: negative multiplier"),
+            Error::BadDequant { op } => write!(f, "op {op}: dequantization factor not finite"),
         }
     }
 }

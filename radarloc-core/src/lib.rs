@@ -6,6 +6,11 @@
 //! - [`geometry`]: the radar's polar geometry and the Cartesian grid.
 //! - [`polar`]: the static-LUT polar→Cartesian front end, whole-scan and
 //!   streaming.
+//! - [`model`]: network configurations, their layer graph, costs and arena plan.
+//! - [`blob`]: the packed-model format and its integrity reader.
+//! - [`kernels`]: the int8 kernels (CMSIS-NN / TFLite Micro naming).
+//! - [`interpreter`]: a validated model running in a static arena.
+//! - [`pose`]: the output pose and the exponential map.
 #![no_std]
 #![deny(unsafe_code)]
 #![warn(missing_docs)]
@@ -23,8 +28,13 @@
 pub mod blob;
 pub mod error;
 pub mod geometry;
+pub mod interpreter;
+pub mod kernels;
 pub mod model;
 pub mod polar;
+pub mod pose;
 
 pub use error::Error;
 pub use geometry::{CartesianGrid, ScanGeometry, MAX_AZIMUTHS, MAX_GRID_WIDTH, ROW_META_BYTES};
+pub use interpreter::{Interpreter, LayerOutput, Model};
+pub use pose::Pose;

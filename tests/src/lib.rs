@@ -28,3 +28,92 @@ pub fn fixture_scans() -> Vec<RadarScan> {
         })
         .collect()
 }
+
+use radarloc_core::interpreter::{Interpreter, LayerOutput as CoreLayer, Model};
+use radarloc_core::model::{Graph, ModelConfig};
+use radarloc_host::frontend::model_input;
+use radarloc_host::nn::float_ref::FloatModel;
+use radarloc_host::nn::int_ref::IntModel;
+use radarloc_host::nn::ptq::{calibrate, quantize, QuantModel};
+use radarloc_host::nn::weights::Weights;
+
+/// A quantized `cfg` with seeded weights, calibrated on `images`.
+pub fn seeded_quant_model(cfg: ModelConfig, seed: u64, images: &[Vec<u8>]) -> QuantModel {
+    let model = FloatModel::new(cfg, Weights::init(&cfg, seed)).expect("float model");
+    let ranges = calibrate(&model, images, 100.0).expect("calibration");
+    quantize(&model, &ranges, ScanGeometry::CTS350X).expect("quantization")
+}
+
+/// The network inputs of the fixture scans for `cfg`.
+pub fn fixture_images(cfg: &ModelConfig, scans: usize) -> Vec<Vec<u8>> {
+    fixture_scans()
+        .iter()
+        .take(scans)
+        .map(|s| model_input(cfg, s).expect("front end"))
+        .collect()
+}
+
+/// One op's output as bytes (int8 as is, f32 little-endian).
+pub fn core_layer_bytes(out: CoreLayer<'_>) -> Vec<u8> {
+    match out {
+        CoreLayer::Int8(v) => v.iter().map(|&x| x as u8).collect(),
+        CoreLayer::F32(v) => v.iter().flat_map(|x| x.to_le_bytes()).collect(),
+    }
+}
+
+/// Every op's output of the integer reference on `image`.
+pub fn reference_layers(int: &IntModel, image: &[u8]) -> Vec<Vec<u8>> {
+    let mut layers = Vec::new();
+    int.forward_with(image, &mut |_, _, out| layers.push(out.to_bytes()))
+        .expect("integer reference");
+    layers
+}
+
+/// Every op's output of the core on `image`, with the interpreter's pose.
+pub fn core_layers<const O: usize, const B: usize>(
+    model: Model<'_, '_, O, B>,
+    image: &[u8],
+) -> (Vec<Vec<u8>>, radarloc_core::Pose) {
+    let mut arena = vec![0i8; model.arena_bytes()];
+    let mut net = Interpreter::new(model, &mut arena).expect("interpreter");
+    let mut layers = Vec::new();
+    let pose = net
+        .run_image_with(image, |_, _, out| layers.push(core_layer_bytes(out)))
+        .expect("core inference");
+    (layers, pose)
+}
+
+/// Panics naming the first op whose outputs differ.
+pub fn assert_layers_equal<const O: usize, const B: usize>(
+    graph: &Graph<O, B>,
+    core: &[Vec<u8>],
+    reference: &[Vec<u8>],
+    what: &str,
+) {
+    assert_eq!(
+        core.len(),
+        graph.op_count(),
+        "{what}: core ran {} ops",
+        core.len()
+    );
+    assert_eq!(
+        reference.len(),
+        graph.op_count(),
+        "{what}: reference ran {} ops",
+        reference.len()
+    );
+    for (index, ((c, r), op)) in core.iter().zip(reference).zip(graph.ops()).enumerate() {
+        if c != r {
+            let at = c.iter().zip(r).position(|(a, b)| a != b);
+            panic!(
+                "{what}: first diverging layer is op {index} {:?} ({:?}): {} vs {} bytes, first difference at byte {at:?} (core {:?}, reference {:?})",
+                op.tag,
+                op.kind,
+                c.len(),
+                r.len(),
+                at.map(|i| c[i] as i8),
+                at.map(|i| r[i] as i8),
+            );
+        }
+    }
+}

@@ -9,9 +9,11 @@ use crate::geometry::ScanGeometry;
 /// First four bytes of every blob.
 pub const MAGIC: [u8; 4] = *b"RLMB";
 /// Format version this crate reads and writes. Readers reject any other.
-pub const VERSION: u16 = 1;
-/// Bytes before the header: magic, version, flags (u16, 0), header length (u32).
-pub const PREFIX_BYTES: usize = 12;
+/// (Version 2 added the total length to the prefix.)
+pub const VERSION: u16 = 2;
+/// Bytes before the header: magic, version (u16), flags (u16, 0), blob
+/// length (u32), header length (u32).
+pub const PREFIX_BYTES: usize = 16;
 /// Alignment of the payload start (from the blob start) and of every
 /// tensor within the payload.
 pub const PAYLOAD_ALIGN: usize = 16;

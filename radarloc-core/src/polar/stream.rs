@@ -107,6 +107,11 @@ impl<'l, 'b> StreamingConverter<'l, 'b> {
         self.report = TurnReport::default();
     }
 
+    /// The lookup table.
+    pub const fn lut(&self) -> &PolarLut<'l> {
+        &self.lut
+    }
+
     /// Rows received in the current turn.
     pub const fn received(&self) -> u16 {
         self.received

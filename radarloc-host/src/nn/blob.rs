@@ -103,6 +103,8 @@ pub fn write_blob(model: &QuantModel) -> Result<Vec<u8>, ModelError> {
     blob.extend_from_slice(&MAGIC);
     blob.extend_from_slice(&VERSION.to_le_bytes());
     blob.extend_from_slice(&0u16.to_le_bytes());
+    let total = align(PREFIX_BYTES + header_bytes.len()) + payload.len() + CRC_BYTES;
+    blob.extend_from_slice(&(total as u32).to_le_bytes());
     blob.extend_from_slice(&(header_bytes.len() as u32).to_le_bytes());
     blob.extend_from_slice(&header_bytes);
     blob.resize(align(blob.len()), 0);
@@ -133,11 +135,14 @@ pub fn decode_blob(blob: &[u8]) -> Result<DecodedBlob<'_>, ModelError> {
     if u16::from_le_bytes([blob[6], blob[7]]) != 0 {
         return Err(err("unknown flags"));
     }
+    if u32::from_le_bytes([blob[8], blob[9], blob[10], blob[11]]) as usize != blob.len() {
+        return Err(err("blob length differs from the prefix"));
+    }
     let (body, crc) = blob.split_at(blob.len() - CRC_BYTES);
     if crc32fast::hash(body) != u32::from_le_bytes([crc[0], crc[1], crc[2], crc[3]]) {
         return Err(err("CRC mismatch"));
     }
-    let header_len = u32::from_le_bytes([blob[8], blob[9], blob[10], blob[11]]) as usize;
+    let header_len = u32::from_le_bytes([blob[12], blob[13], blob[14], blob[15]]) as usize;
     let header_bytes = body
         .get(PREFIX_BYTES..PREFIX_BYTES + header_len)
         .ok_or_else(|| err("header past the end"))?;

@@ -1,7 +1,7 @@
 //! The integer reference: runs a [`QuantModel`] with plain loops, exactly
 //! the arithmetic of DESIGN §4 / `docs/blob-format.md`, nothing optimized.
 //! It shares no kernel code with the core: the core must match it bit for
-//! bit, layer by layer.
+//! bit, layer by layer. Accumulators wrap modulo 2³², as the format defines.
 
 use radarloc_core::blob::format::ADD_LEFT_SHIFT;
 use radarloc_core::blob::BufferRecord;
@@ -114,7 +114,7 @@ impl IntModel {
             .map(|o| {
                 let mut acc = q.bias[o];
                 for (i, &v) in x.iter().enumerate() {
-                    acc += i32::from(q.weights[o * cin + i]) * (i32::from(v) - z);
+                    acc = acc.wrapping_add(i32::from(q.weights[o * cin + i]) * (i32::from(v) - z));
                 }
                 acc as f32 * q.dequant[o]
             })
@@ -136,7 +136,7 @@ impl IntModel {
         let input = |k: usize| view_data(g, bufs, op.inputs[k]);
         let requant = |acc: i32, c: usize, relu: bool| {
             clamp8(
-                mbqm(acc, q.multiplier[c], q.shift[c]) + zo,
+                mbqm(acc, q.multiplier[c], q.shift[c]).wrapping_add(zo),
                 if relu { zo } else { -128 },
             )
         };
@@ -161,7 +161,7 @@ impl IntModel {
                             for (ci, plane) in planes.iter().enumerate() {
                                 for (t, i) in cg.taps(oy, ox) {
                                     let w = i32::from(q.weights[(co * cin + ci) * kk + t]);
-                                    acc += w * (i32::from(plane[i]) - zi);
+                                    acc = acc.wrapping_add(w * (i32::from(plane[i]) - zi));
                                 }
                             }
                             y.push(requant(acc, co, relu));
@@ -178,7 +178,7 @@ impl IntModel {
                     .map(|(i, &v)| {
                         let c = i / plane;
                         requant(
-                            q.bias[c] + i32::from(q.weights[c]) * (i32::from(v) - zi),
+                            q.bias[c].wrapping_add(i32::from(q.weights[c]) * (i32::from(v) - zi)),
                             c,
                             relu,
                         )
@@ -271,7 +271,7 @@ impl IntModel {
                             q.multiplier[1],
                             q.shift[1],
                         );
-                        requant(a + b, 2, relu)
+                        requant(a.wrapping_add(b), 2, relu)
                     })
                     .collect()
             }
@@ -282,7 +282,9 @@ impl IntModel {
                     .map(|o| {
                         let mut acc = q.bias[o];
                         for (i, &v) in x.iter().enumerate() {
-                            acc += i32::from(q.weights[o * cin + i]) * (i32::from(v) - zi);
+                            acc = acc.wrapping_add(
+                                i32::from(q.weights[o * cin + i]) * (i32::from(v) - zi),
+                            );
                         }
                         requant(acc, o, relu)
                     })

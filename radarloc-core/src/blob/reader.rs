@@ -1,0 +1,99 @@
+//! Integrity of a blob: prefix, length, CRC, header. Runs before anything
+//! reads the header's meaning, so that a corrupted blob is reported as
+//! corrupted (one specific variant per defect, in the order below) rather
+//! than as whatever its damaged fields happen to say:
+//!
+//! 1. shorter than the prefix → [`Error::BlobTruncated`];
+//! 2. magic, version, flags → [`Error::BadMagic`], [`Error::UnsupportedVersion`],
+//!    [`Error::UnknownFlags`];
+//! 3. the prefix's blob length against the bytes passed →
+//!    [`Error::BlobTruncated`] / [`Error::BlobTrailingBytes`];
+//! 4. the header length inside the blob → [`Error::HeaderLength`];
+//! 5. CRC-32 → [`Error::CrcMismatch`];
+//! 6. postcard header, every byte used → [`Error::HeaderDecode`];
+//! 7. payload length → [`Error::PayloadLength`].
+//!
+//! What the header means (configuration, tensors) is checked against the
+//! compiled graph by [`crate::interpreter::Model::new`].
+
+use super::crc::crc32;
+use super::format::{BlobHeader, CRC_BYTES, MAGIC, PAYLOAD_ALIGN, PREFIX_BYTES, VERSION};
+use crate::error::Error;
+
+/// A blob whose integrity has been checked; borrows the blob's bytes.
+#[derive(Clone, Copy, Debug)]
+pub struct Blob<'b> {
+    /// The decoded header (byte fields borrow from the blob).
+    pub header: BlobHeader<'b>,
+    /// The payload (tensors).
+    pub payload: &'b [u8],
+}
+
+fn u16_at(b: &[u8], at: usize) -> Option<u16> {
+    Some(u16::from_le_bytes(b.get(at..at + 2)?.try_into().ok()?))
+}
+
+fn u32_at(b: &[u8], at: usize) -> Option<u32> {
+    Some(u32::from_le_bytes(b.get(at..at + 4)?.try_into().ok()?))
+}
+
+const fn align(n: usize) -> usize {
+    n.div_ceil(PAYLOAD_ALIGN) * PAYLOAD_ALIGN
+}
+
+impl<'b> Blob<'b> {
+    /// Checks integrity and decodes the header, zero-copy.
+    pub fn parse(bytes: &'b [u8]) -> Result<Self, Error> {
+        let truncated = |expected| Error::BlobTruncated {
+            expected,
+            actual: bytes.len(),
+        };
+        let prefix = bytes.get(..PREFIX_BYTES).ok_or(truncated(PREFIX_BYTES))?;
+        if prefix.get(..4) != Some(&MAGIC[..]) {
+            return Err(Error::BadMagic);
+        }
+        let version = u16_at(prefix, 4).ok_or(Error::BadMagic)?;
+        if version != VERSION {
+            return Err(Error::UnsupportedVersion { found: version });
+        }
+        let flags = u16_at(prefix, 6).ok_or(Error::BadMagic)?;
+        if flags != 0 {
+            return Err(Error::UnknownFlags { found: flags });
+        }
+        let declared = u32_at(prefix, 8).ok_or(Error::BadMagic)? as usize;
+        if declared > bytes.len() {
+            return Err(truncated(declared));
+        }
+        if declared < bytes.len() {
+            return Err(Error::BlobTrailingBytes {
+                expected: declared,
+                actual: bytes.len(),
+            });
+        }
+        let header_len = u32_at(prefix, 12).ok_or(Error::BadMagic)? as usize;
+        let payload_start = align(PREFIX_BYTES.saturating_add(header_len));
+        if payload_start.saturating_add(CRC_BYTES) > declared {
+            return Err(Error::HeaderLength);
+        }
+        let crc_at = declared - CRC_BYTES;
+        let (body, crc) = bytes.split_at_checked(crc_at).ok_or(Error::HeaderLength)?;
+        let stored = u32_at(crc, 0).ok_or(Error::HeaderLength)?;
+        let computed = crc32(body);
+        if stored != computed {
+            return Err(Error::CrcMismatch { stored, computed });
+        }
+        let header_bytes = body
+            .get(PREFIX_BYTES..PREFIX_BYTES + header_len)
+            .ok_or(Error::HeaderLength)?;
+        let (header, rest): (BlobHeader<'b>, &[u8]) =
+            postcard::take_from_bytes(header_bytes).map_err(|_| Error::HeaderDecode)?;
+        if !rest.is_empty() {
+            return Err(Error::HeaderDecode);
+        }
+        let payload = body.get(payload_start..).ok_or(Error::HeaderLength)?;
+        if payload.len() != header.payload_len as usize {
+            return Err(Error::PayloadLength);
+        }
+        Ok(Self { header, payload })
+    }
+}

@@ -1,0 +1,405 @@
+//! The int8 interpreter: runs a validated [`Model`] in a caller-owned,
+//! liveness-planned arena.
+//!
+//! ```no_run
+//! use radarloc_core::interpreter::{Interpreter, MicroModel};
+//! use radarloc_core::model::MICRO_ARENA_BYTES;
+//! # fn blob() -> &'static [u8] { &[] }
+//! // The one static a firmware declares (RAM), plus the blob in flash:
+//! static mut ARENA: [i8; MICRO_ARENA_BYTES] = [0; MICRO_ARENA_BYTES];
+//! # fn main() -> Result<(), radarloc_core::Error> {
+//! let model = MicroModel::micro(blob())?;
+//! // SAFETY (firmware side): taken once, at start-up, by one owner.
+//! # #[allow(static_mut_refs, unsafe_code)]
+//! let arena = unsafe { &mut ARENA };
+//! let mut net = Interpreter::new(model, arena)?;
+//! let pose = net.run_image(&[0u8; 64 * 64])?;
+//! # let _ = pose; Ok(()) }
+//! ```
+//!
+//! Three entry points: a Cartesian image ([`Interpreter::run_image`]), a
+//! whole polar scan ([`Interpreter::run_scan`], front end included, converted
+//! straight into the arena), or azimuth rows as they arrive
+//! ([`Interpreter::push_row`], through a
+//! [`StreamingConverter`](crate::polar::StreamingConverter)). Each has a
+//! `_with` variant taking a per-layer hook: conformance tests checksum or
+//! copy every op's output through it, with no second code path.
+
+mod arena;
+mod model;
+
+pub use model::{Model, SHIFT_RANGE};
+
+use core::ops::Range;
+
+use crate::blob::TensorCursor;
+use crate::error::Error;
+use crate::kernels::{self as k, Activation, ConvInput, Dims, Window};
+use crate::model::graph::{Op, OpKind, Tag, View};
+use crate::model::{MicroGraph, PaperGraph, MICRO, MICRO_GRAPH, PAPER, PAPER_GRAPH};
+use crate::polar::{
+    polar_to_cartesian, AzimuthRow, PolarLut, PolarScan, Progress, StreamingConverter, TurnReport,
+};
+use crate::pose::Pose;
+
+/// A MICRO model (see [`crate::model::MICRO`]).
+pub type MicroModel<'b> =
+    Model<'static, 'b, { crate::model::MICRO_SIZE.0 }, { crate::model::MICRO_SIZE.1 }>;
+/// A PAPER model (see [`crate::model::PAPER`]).
+pub type PaperModel<'b> =
+    Model<'static, 'b, { crate::model::PAPER_SIZE.0 }, { crate::model::PAPER_SIZE.1 }>;
+
+static MICRO_GRAPH_STATIC: MicroGraph = MICRO_GRAPH;
+static PAPER_GRAPH_STATIC: PaperGraph = PAPER_GRAPH;
+
+impl<'b> MicroModel<'b> {
+    /// Validates a MICRO blob.
+    pub fn micro(blob: &'b [u8]) -> Result<Self, Error> {
+        Model::new(&MICRO, &MICRO_GRAPH_STATIC, blob)
+    }
+}
+
+impl<'b> PaperModel<'b> {
+    /// Validates a PAPER blob.
+    pub fn paper(blob: &'b [u8]) -> Result<Self, Error> {
+        Model::new(&PAPER, &PAPER_GRAPH_STATIC, blob)
+    }
+}
+
+/// What one op produced, handed to a per-layer hook.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum LayerOutput<'a> {
+    /// int8 activations (CHW of the op's output view).
+    Int8(&'a [i8]),
+    /// The f32 outputs of a last layer.
+    F32(&'a [f32]),
+}
+
+/// Where the input image comes from.
+#[derive(Clone, Copy, Debug)]
+enum Source<'i> {
+    /// A caller's u8 image, quantized into the input buffer.
+    Image(&'i [u8]),
+    /// The front end already wrote the u8 image into the input buffer.
+    InPlace,
+}
+
+/// Runs a [`Model`] in a caller-owned arena.
+#[derive(Debug)]
+pub struct Interpreter<'g, 'b, 'a, const O: usize, const B: usize> {
+    model: Model<'g, 'b, O, B>,
+    arena: &'a mut [i8],
+    p_norm: [f32; 3],
+    log_q: [f32; 3],
+}
+
+impl<'g, 'b, 'a, const O: usize, const B: usize> Interpreter<'g, 'b, 'a, O, B> {
+    /// An interpreter over `arena` (at least [`Model::arena_bytes`] bytes).
+    pub fn new(model: Model<'g, 'b, O, B>, arena: &'a mut [i8]) -> Result<Self, Error> {
+        let needed = model.arena_bytes();
+        if arena.len() < needed {
+            return Err(Error::ArenaTooSmall {
+                needed,
+                actual: arena.len(),
+            });
+        }
+        Ok(Self {
+            model,
+            arena,
+            p_norm: [0.0; 3],
+            log_q: [0.0; 3],
+        })
+    }
+
+    /// The model.
+    pub const fn model(&self) -> &Model<'g, 'b, O, B> {
+        &self.model
+    }
+
+    /// Runs one Cartesian image (`width²` bytes, row-major).
+    pub fn run_image(&mut self, image: &[u8]) -> Result<Pose, Error> {
+        self.run_image_with(image, |_, _, _| {})
+    }
+
+    /// [`Self::run_image`], calling `hook(op index, op, output)` after every op.
+    pub fn run_image_with<H>(&mut self, image: &[u8], hook: H) -> Result<Pose, Error>
+    where
+        H: FnMut(usize, &Op, LayerOutput<'_>),
+    {
+        self.run(Source::Image(image), hook)
+    }
+
+    /// Converts a whole polar scan with `lut` (crossover on, as in
+    /// training) straight into the input buffer and runs it.
+    pub fn run_scan(
+        &mut self,
+        lut: &PolarLut<'_>,
+        scan: &PolarScan<'_>,
+    ) -> Result<(Pose, TurnReport), Error> {
+        self.run_scan_with(lut, scan, |_, _, _| {})
+    }
+
+    /// [`Self::run_scan`] with a per-layer hook.
+    pub fn run_scan_with<H>(
+        &mut self,
+        lut: &PolarLut<'_>,
+        scan: &PolarScan<'_>,
+        hook: H,
+    ) -> Result<(Pose, TurnReport), Error>
+    where
+        H: FnMut(usize, &Op, LayerOutput<'_>),
+    {
+        self.check_lut(lut)?;
+        let range = self.input_range()?;
+        let input = self.arena.get_mut(range).ok_or(Error::InvalidGraph)?;
+        let report = polar_to_cartesian(lut, scan, true, bytemuck::cast_slice_mut(input))?;
+        Ok((self.run(Source::InPlace, hook)?, report))
+    }
+
+    /// Pushes one azimuth row into `conv`; when it completes the turn, runs
+    /// the image and returns the pose.
+    pub fn push_row(
+        &mut self,
+        conv: &mut StreamingConverter<'_, '_>,
+        row: AzimuthRow<'_>,
+    ) -> Result<Option<Pose>, Error> {
+        self.push_row_with(conv, row, |_, _, _| {})
+    }
+
+    /// [`Self::push_row`] with a per-layer hook.
+    pub fn push_row_with<H>(
+        &mut self,
+        conv: &mut StreamingConverter<'_, '_>,
+        row: AzimuthRow<'_>,
+        hook: H,
+    ) -> Result<Option<Pose>, Error>
+    where
+        H: FnMut(usize, &Op, LayerOutput<'_>),
+    {
+        self.check_lut(conv.lut())?;
+        match conv.push(row)? {
+            Progress::Pending { .. } => Ok(None),
+            Progress::Complete => self.run(Source::Image(conv.image()), hook).map(Some),
+        }
+    }
+
+    fn check_lut(&self, lut: &PolarLut<'_>) -> Result<(), Error> {
+        let (g, s) = (lut.grid(), lut.geometry());
+        let (mg, ms) = (self.model.grid(), self.model.scan_geometry());
+        if g.width != mg.width || g.resolution_m.to_bits() != mg.resolution_m.to_bits() {
+            return Err(Error::GridMismatch);
+        }
+        if s != &ms {
+            return Err(Error::GeometryMismatch);
+        }
+        Ok(())
+    }
+
+    /// Arena bytes of `view`.
+    fn range(&self, view: View) -> Result<Range<usize>, Error> {
+        if !view.is_some() {
+            return Ok(0..0);
+        }
+        let g = self.model.graph();
+        let b = g.buffer_at(view.buffer).ok_or(Error::InvalidGraph)?;
+        let base = *self
+            .model
+            .plan()
+            .offsets
+            .get(usize::from(view.buffer))
+            .ok_or(Error::InvalidGraph)?;
+        let plane = b.shape.plane();
+        let start = base + usize::from(view.c0) * plane;
+        Ok(start..start + usize::from(view.c) * plane)
+    }
+
+    fn input_range(&self) -> Result<Range<usize>, Error> {
+        let op = self
+            .model
+            .graph()
+            .ops()
+            .first()
+            .ok_or(Error::InvalidGraph)?;
+        self.range(op.output)
+    }
+
+    fn dims(&self, view: View) -> Result<Dims, Error> {
+        let b = self
+            .model
+            .graph()
+            .buffer_at(view.buffer)
+            .ok_or(Error::InvalidGraph)?;
+        Ok(Dims::new(
+            usize::from(view.c),
+            usize::from(b.shape.h),
+            usize::from(b.shape.w),
+        ))
+    }
+
+    /// Zero point of `view`'s buffer (0 for no view).
+    fn zero_point(&self, view: View) -> i32 {
+        if !view.is_some() {
+            return 0;
+        }
+        self.model
+            .buffer_record(view.buffer)
+            .map_or(0, |r| i32::from(r.zero_point))
+    }
+
+    fn run<H>(&mut self, source: Source<'_>, mut hook: H) -> Result<Pose, Error>
+    where
+        H: FnMut(usize, &Op, LayerOutput<'_>),
+    {
+        let header = self.model.blob().header;
+        let mut tensors = TensorCursor::new(header.tensors, self.model.blob().payload);
+        let graph = self.model.graph();
+        for (index, op) in graph.ops().iter().enumerate() {
+            let t = tensors.take(index as u16);
+            if graph
+                .buffer_at(op.output.buffer)
+                .is_some_and(|b| b.kind == crate::model::BufferKind::Output)
+            {
+                let mut out = [0f32; 3];
+                let input = self
+                    .arena
+                    .get(self.range(op.inputs[0])?)
+                    .ok_or(Error::InvalidGraph)?;
+                k::fully_connected_f32_out(
+                    input,
+                    -self.zero_point(op.inputs[0]),
+                    t.weights,
+                    t.bias,
+                    t.dequant,
+                    &mut out,
+                )?;
+                match op.tag {
+                    Tag::Head { branch: 0, .. } => self.p_norm = out,
+                    _ => self.log_q = out,
+                }
+                hook(index, op, LayerOutput::F32(&out));
+                continue;
+            }
+            let out_range = self.range(op.output)?;
+            self.execute(op, &t, source, out_range.clone())?;
+            let out = self.arena.get(out_range).ok_or(Error::InvalidGraph)?;
+            hook(index, op, LayerOutput::Int8(out));
+        }
+        Ok(Pose::from_outputs(
+            self.p_norm,
+            self.log_q,
+            header.translation_mean,
+            header.translation_std,
+        ))
+    }
+
+    fn execute(
+        &mut self,
+        op: &Op,
+        t: &crate::blob::OpTensors<'_>,
+        source: Source<'_>,
+        out_range: Range<usize>,
+    ) -> Result<(), Error> {
+        let [a, b] = op.inputs;
+        let (za, zb, zo) = (
+            self.zero_point(a),
+            self.zero_point(b),
+            self.zero_point(op.output),
+        );
+        let out_dims = self.dims(op.output)?;
+        let in_dims = if a.is_some() { self.dims(a)? } else { out_dims };
+        let ins = [self.range(a)?, self.range(b)?];
+        let first = t.quant.get(0).unwrap_or((0, 0));
+        if let (OpKind::Quantize, Source::InPlace) = (op.kind, source) {
+            let input = self.arena.get_mut(out_range).ok_or(Error::InvalidGraph)?;
+            for v in input.iter_mut() {
+                *v = ((*v as u8) ^ 0x80) as i8;
+            }
+            return Ok(());
+        }
+        let (out, [x, y]) = arena::split(self.arena, out_range, ins)?;
+        match op.kind {
+            OpKind::Quantize => match source {
+                Source::Image(image) => k::quantize_u8(image, out),
+                Source::InPlace => Ok(()),
+            },
+            OpKind::Conv {
+                k: kk,
+                stride,
+                pad,
+                relu,
+                ..
+            } => k::convolve_s8(
+                &ConvInput {
+                    parts: [x, y],
+                    h: in_dims.h,
+                    w: in_dims.w,
+                },
+                -za,
+                Window {
+                    k: usize::from(kk),
+                    stride: usize::from(stride),
+                    pad: usize::from(pad),
+                },
+                t.weights,
+                t.bias,
+                t.quant,
+                zo,
+                Activation::for_output(zo, relu),
+                out,
+                out_dims,
+            ),
+            OpKind::Affine { relu } => k::affine_s8(
+                x,
+                in_dims,
+                -za,
+                t.weights,
+                t.bias,
+                t.quant,
+                zo,
+                Activation::for_output(zo, relu),
+                out,
+            ),
+            OpKind::MaxPool { k: kk, stride, pad } => {
+                let w = Window {
+                    k: usize::from(kk),
+                    stride: usize::from(stride),
+                    pad: usize::from(pad),
+                };
+                k::max_pool_s8(x, in_dims, w, out, out_dims)
+            }
+            OpKind::AvgPool { k: kk, stride } => {
+                let w = Window {
+                    k: usize::from(kk),
+                    stride: usize::from(stride),
+                    pad: 0,
+                };
+                k::avgpool_s8(x, in_dims, w, out, out_dims)
+            }
+            OpKind::Upsample2x => k::upsample2x_s8(x, in_dims, -za, first, zo, out, out_dims),
+            OpKind::Mean { groups } => k::mean_s8(x, usize::from(groups), -za, first, zo, out),
+            OpKind::Sigmoid => k::sigmoid_s8(x, t.table, out),
+            OpKind::Mul => k::elementwise_mul_s8(x, -za, y, -zb, first, zo, out),
+            OpKind::Add { relu } => k::elementwise_add_s8(
+                x,
+                -za,
+                y,
+                -zb,
+                t.quant,
+                zo,
+                Activation::for_output(zo, relu),
+                out,
+            ),
+            OpKind::GlobalAvgPool => k::global_avgpool_s8(x, in_dims, out),
+            OpKind::FullyConnected { relu } => k::fully_connected_s8(
+                x,
+                -za,
+                t.weights,
+                t.bias,
+                t.quant,
+                zo,
+                Activation::for_output(zo, relu),
+                out,
+            ),
+        }
+    }
+}

@@ -1,0 +1,40 @@
+//! int8 kernels (DESIGN §4, `docs/blob-format.md` "Arithmetic").
+//!
+//! Named and parameterised as TFLite Micro / CMSIS-NN name them:
+//! `input_offset` is −(input zero point), `output_offset` the output zero
+//! point, `activation_min/max` the clamp (a fused ReLU raises the minimum to
+//! the output zero point). Tensors are CHW `i8` slices owned by the caller;
+//! per-channel int32 parameters are read in place from the blob
+//! ([`LeI32s`]). Every kernel checks its operands' lengths against the dims
+//! it is given before touching them and returns [`Error::OperandShape`]
+//! otherwise.
+//!
+//! Accumulators wrap modulo 2³² (as the SMLAD-based kernels of CMSIS-NN
+//! do); because wrapping addition is associative and commutative, any
+//! summation order gives the same bits, so kernels are free to reorder
+//! their loops and stay bit-exact with the integer reference.
+//!
+//! [`Error::OperandShape`]: crate::Error::OperandShape
+
+mod conv;
+mod elementwise;
+mod fully_connected;
+mod params;
+mod pool;
+mod requant;
+
+pub use conv::{convolve_s8, ConvInput};
+pub use elementwise::{
+    affine_s8, elementwise_add_s8, elementwise_mul_s8, mean_s8, quantize_u8, sigmoid_s8,
+    upsample2x_s8,
+};
+pub use fully_connected::{fully_connected_f32_out, fully_connected_s8};
+pub use params::{Activation, Dims, LeF32s, LeI32s, PerChannelQuant, Window};
+pub use pool::{avgpool_s8, global_avgpool_s8, max_pool_s8};
+pub use requant::{
+    multiply_by_quantized_multiplier, rounded_mean, rounding_divide_by_pot,
+    saturating_rounding_doubling_high_mul,
+};
+
+#[cfg(test)]
+mod tests;

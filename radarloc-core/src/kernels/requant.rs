@@ -1,0 +1,81 @@
+//! gemmlowp / TFLite fixed-point requantization.
+
+/// gemmlowp `SaturatingRoundingDoublingHighMul`: `round(a·b / 2³¹)`, the one
+/// overflowing case (`i32::MIN²`) saturated.
+#[inline(always)]
+pub fn saturating_rounding_doubling_high_mul(a: i32, b: i32) -> i32 {
+    let overflow = a == i32::MIN && b == i32::MIN;
+    let ab = i64::from(a) * i64::from(b);
+    let nudge: i64 = if ab >= 0 { 1 << 30 } else { 1 - (1 << 30) };
+    // |ab + nudge| < 2⁶², so the quotient fits in i32 except in the
+    // saturated case.
+    let high = ((ab + nudge) / (1i64 << 31)) as i32;
+    if overflow {
+        i32::MAX
+    } else {
+        high
+    }
+}
+
+/// gemmlowp `RoundingDivideByPOT`: `x / 2^exponent` rounded half away from
+/// zero; `exponent` in `0..=31` (larger exponents are treated as 31).
+#[inline(always)]
+pub fn rounding_divide_by_pot(x: i32, exponent: i32) -> i32 {
+    let e = exponent.clamp(0, 31);
+    let mask = (1i64 << e) - 1;
+    let remainder = i64::from(x) & mask;
+    let threshold = (mask >> 1) + i64::from(x < 0);
+    (x >> e) + i32::from(remainder > threshold)
+}
+
+/// TFLite `MultiplyByQuantizedMultiplier`: `x·m·2^(shift−31)`, rounded; the
+/// left part of the shift wraps in 32 bits (the blob validator keeps shifts
+/// in [−31, 30]).
+#[inline(always)]
+pub fn multiply_by_quantized_multiplier(x: i32, multiplier: i32, shift: i32) -> i32 {
+    let left = shift.clamp(0, 30);
+    let right = (-shift).clamp(0, 31);
+    rounding_divide_by_pot(
+        saturating_rounding_doubling_high_mul(x.wrapping_mul(1 << left), multiplier),
+        right,
+    )
+}
+
+/// `sum / count` rounded half away from zero (TFLite's average pool);
+/// 0 for `count <= 0`.
+#[inline(always)]
+pub fn rounded_mean(sum: i32, count: i32) -> i32 {
+    if count <= 0 {
+        return 0;
+    }
+    let half = count / 2;
+    let biased = if sum > 0 {
+        sum.wrapping_add(half)
+    } else {
+        sum.wrapping_sub(half)
+    };
+    biased / count
+}
+
+/// Requantizes an accumulator: `clamp(MBQM(acc) + output_offset)`.
+#[inline(always)]
+pub(super) fn requantize(
+    acc: i32,
+    multiplier: i32,
+    shift: i32,
+    offset: i32,
+    min: i32,
+    max: i32,
+) -> i8 {
+    clamp_s8(
+        multiply_by_quantized_multiplier(acc, multiplier, shift).wrapping_add(offset),
+        min,
+        max,
+    )
+}
+
+/// Clamps into `[min, max]` (a sub-range of i8) and narrows.
+#[inline(always)]
+pub(super) fn clamp_s8(v: i32, min: i32, max: i32) -> i8 {
+    v.max(min).min(max).clamp(-128, 127) as i8
+}

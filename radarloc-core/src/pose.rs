@@ -1,0 +1,98 @@
+//! The network's output as a pose: the translation denormalised with the
+//! training set's statistics, the rotation from log q by the exponential
+//! map. All arithmetic is IEEE-754 single precision plus `libm` (a
+//! software `sinf`/`cosf`/`sqrtf`), so the bits are the same on every
+//! target; no fused multiply-add is used.
+
+use nalgebra::{Quaternion, UnitQuaternion, Vector3};
+
+/// A 6-DoF pose estimate.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Pose {
+    /// Translation in metres (northing, easting, down).
+    pub translation: Vector3<f32>,
+    /// Rotation (unit quaternion, w ≥ 0 hemisphere as trained).
+    pub rotation: UnitQuaternion<f32>,
+    /// The raw translation output, normalised.
+    pub p_norm: [f32; 3],
+    /// The raw rotation output, log q.
+    pub log_q: [f32; 3],
+    /// `rotation` as (w, x, y, z), the exact bits the exponential map gave.
+    pub q: [f32; 4],
+}
+
+/// The exponential map of a pure quaternion: `exp(v) = (cos‖v‖, v/‖v‖·sin‖v‖)`,
+/// `(1, 0, 0, 0)` for `v = 0`. Returns (w, x, y, z).
+pub fn exp_map(v: [f32; 3]) -> [f32; 4] {
+    let [x, y, z] = v;
+    let norm = libm::sqrtf(x * x + y * y + z * z);
+    if !norm.is_finite() || norm <= 0.0 {
+        return [1.0, 0.0, 0.0, 0.0];
+    }
+    let k = libm::sinf(norm) / norm;
+    [libm::cosf(norm), x * k, y * k, z * k]
+}
+
+impl Pose {
+    /// The pose from raw outputs: `p = p_norm·std + mean`, `q = exp(log q)`.
+    pub fn from_outputs(p_norm: [f32; 3], log_q: [f32; 3], mean: [f32; 3], std: [f32; 3]) -> Self {
+        let p: [f32; 3] = core::array::from_fn(|i| {
+            let (n, s, m) = (
+                p_norm.get(i).copied().unwrap_or(0.0),
+                std.get(i).copied().unwrap_or(1.0),
+                mean.get(i).copied().unwrap_or(0.0),
+            );
+            n * s + m
+        });
+        let q = exp_map(log_q);
+        let [w, qx, qy, qz] = q;
+        let [px, py, pz] = p;
+        Self {
+            translation: Vector3::new(px, py, pz),
+            rotation: UnitQuaternion::new_unchecked(Quaternion::new(w, qx, qy, qz)),
+            p_norm,
+            log_q,
+            q,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn exp_map_is_unit_and_inverts_the_log() {
+        for v in [
+            [0.0, 0.0, 0.0],
+            [0.1, -0.2, 0.3],
+            [1.5, 0.0, 0.0],
+            [0.0, 0.0, -3.0],
+        ] {
+            let [w, x, y, z] = exp_map(v);
+            let n = (w * w + x * x + y * y + z * z).sqrt();
+            assert!((n - 1.0).abs() < 1e-6, "{v:?}");
+            // log q = v/‖v‖·acos(w).
+            let s = (x * x + y * y + z * z).sqrt();
+            if s > 0.0 {
+                let angle = w.acos();
+                for (a, b) in [x, y, z].iter().zip(v) {
+                    assert!((a / s * angle - b).abs() < 1e-5, "{v:?}");
+                }
+            }
+        }
+        assert_eq!(exp_map([f32::NAN, 0.0, 0.0]), [1.0, 0.0, 0.0, 0.0]);
+    }
+
+    #[test]
+    fn denormalises_translation() {
+        let p = Pose::from_outputs(
+            [1.0, -2.0, 0.5],
+            [0.0; 3],
+            [10.0, 20.0, 0.0],
+            [2.0, 0.5, 4.0],
+        );
+        assert_eq!(p.translation, Vector3::new(12.0, 19.0, 2.0));
+        assert_eq!(p.rotation.quaternion().w, 1.0);
+    }
+}

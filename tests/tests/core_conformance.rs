@@ -1,0 +1,91 @@
+//! The no_std core's interpreter ≡ the host integer reference, bit for bit
+//! on every layer's output, for MICRO and PAPER with seeded weights on the
+//! fixture scans; and the three entry points (image, whole scan, pushed
+//! rows) give the same pose bits.
+
+use radarloc_core::interpreter::{Interpreter, MicroModel, PaperModel};
+use radarloc_core::model::{
+    MICRO, MICRO_ARENA_BYTES, MICRO_GRAPH, PAPER, PAPER_ARENA_BYTES, PAPER_GRAPH,
+};
+use radarloc_core::polar::{stream_row_buffer_len, StreamingConverter};
+use radarloc_core::ScanGeometry;
+use radarloc_host::frontend::lut_for;
+use radarloc_host::nn::blob::write_blob;
+use radarloc_host::nn::int_ref::IntModel;
+use radarloc_tests::{
+    assert_layers_equal, core_layers, fixture_images, fixture_scans, reference_layers,
+    seeded_quant_model,
+};
+
+#[test]
+fn micro_core_equals_integer_reference_on_every_layer() {
+    let images = fixture_images(&MICRO, 3);
+    for seed in [1, 2] {
+        let q = seeded_quant_model(MICRO, seed, &images);
+        let blob = write_blob(&q).unwrap();
+        let int = IntModel::new(q);
+        for (i, image) in images.iter().enumerate() {
+            let model = MicroModel::micro(&blob).unwrap();
+            assert_eq!(model.arena_bytes(), MICRO_ARENA_BYTES);
+            let (core, pose) = core_layers(model, image);
+            let reference = reference_layers(&int, image);
+            assert_layers_equal(
+                &MICRO_GRAPH,
+                &core,
+                &reference,
+                &format!("MICRO seed {seed} scan {i}"),
+            );
+            let raw = int.forward(image).unwrap();
+            assert_eq!(pose.p_norm.map(f32::to_bits), raw.p_norm.map(f32::to_bits));
+            assert_eq!(pose.log_q.map(f32::to_bits), raw.log_q.map(f32::to_bits));
+        }
+    }
+}
+
+#[test]
+fn paper_core_equals_integer_reference_on_every_layer() {
+    let images = fixture_images(&PAPER, 1);
+    let q = seeded_quant_model(PAPER, 1, &images);
+    let blob = write_blob(&q).unwrap();
+    let int = IntModel::new(q);
+    let model = PaperModel::paper(&blob).unwrap();
+    assert_eq!(model.arena_bytes(), PAPER_ARENA_BYTES);
+    let (core, _) = core_layers(model, &images[0]);
+    let reference = reference_layers(&int, &images[0]);
+    assert_layers_equal(&PAPER_GRAPH, &core, &reference, "PAPER scan 0");
+}
+
+#[test]
+fn image_scan_and_pushed_rows_give_the_same_pose() {
+    let images = fixture_images(&MICRO, 3);
+    let q = seeded_quant_model(MICRO, 3, &images);
+    let blob = write_blob(&q).unwrap();
+    let lut = lut_for(ScanGeometry::CTS350X, MICRO.input).unwrap();
+    let mut arena = vec![0i8; MICRO_ARENA_BYTES];
+    let mut net = Interpreter::new(MicroModel::micro(&blob).unwrap(), &mut arena).unwrap();
+    let mut rows = vec![0u8; stream_row_buffer_len(&ScanGeometry::CTS350X)];
+    let mut image = vec![0u8; MICRO.input.pixels()];
+    let mut conv = StreamingConverter::new(lut, true, &mut rows, &mut image).unwrap();
+    for (scan, input) in fixture_scans().iter().zip(&images) {
+        let from_image = net.run_image(input).unwrap();
+        let (from_scan, report) = net.run_scan(&lut, &scan.polar()).unwrap();
+        assert!(report.is_nominal());
+        let mut from_rows = None;
+        for row in scan.rows() {
+            if let Some(p) = net.push_row(&mut conv, row).unwrap() {
+                assert!(from_rows.is_none(), "one pose per turn");
+                from_rows = Some(p);
+            }
+        }
+        let from_rows = from_rows.expect("the last row completes the turn");
+        for p in [from_scan, from_rows] {
+            assert_eq!(p.q.map(f32::to_bits), from_image.q.map(f32::to_bits));
+            assert_eq!(
+                p.p_norm.map(f32::to_bits),
+                from_image.p_norm.map(f32::to_bits)
+            );
+        }
+        // The pose is the exp map of the raw output, the translation denormalised.
+        assert_eq!(from_image.q, radarloc_core::pose::exp_map(from_image.log_q));
+    }
+}
