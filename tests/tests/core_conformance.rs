@@ -89,3 +89,19 @@ fn image_scan_and_pushed_rows_give_the_same_pose() {
         assert_eq!(from_image.q, radarloc_core::pose::exp_map(from_image.log_q));
     }
 }
+
+/// `fixtures/models/micro-seeded.rlm` is what `fixtures/README.md`'s
+/// commands make (`radarloc init --preset MICRO --seed 1`, then `radarloc
+/// pack` calibrated on `fixtures/sequences/street-a`).
+#[test]
+fn shipped_seeded_blob_is_reproducible() {
+    let shipped =
+        std::fs::read(radarloc_tests::fixtures_dir().join("models/micro-seeded.rlm")).unwrap();
+    let images = fixture_images(&MICRO, 3);
+    let made = write_blob(&seeded_quant_model(MICRO, 1, &images)).unwrap();
+    assert!(
+        made == shipped,
+        "fixtures/models/micro-seeded.rlm is stale: remake it with fixtures/README.md's commands"
+    );
+    MicroModel::micro(&shipped).unwrap();
+}

@@ -259,6 +259,37 @@ pub enum Tag {
     },
 }
 
+/// The pipeline stage an op belongs to (for per-stage cost reports).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum Stage {
+    /// Quantizing the Cartesian image.
+    Input,
+    /// The self-attention module (U-Net / UNet++ and the mask).
+    Attention,
+    /// The DenseNet / ResNet encoder up to global pooling.
+    Encoder,
+    /// The feature layer and the two regression heads.
+    Head,
+}
+
+impl Tag {
+    /// The stage of an op with this tag.
+    pub const fn stage(&self) -> Stage {
+        match self {
+            Tag::Empty | Tag::Input => Stage::Input,
+            Tag::AttPool { .. }
+            | Tag::AttNode { .. }
+            | Tag::AttUp { .. }
+            | Tag::AttMean
+            | Tag::AttOut
+            | Tag::AttSigmoid
+            | Tag::AttMask => Stage::Attention,
+            Tag::Fc | Tag::Head { .. } => Stage::Head,
+            _ => Stage::Encoder,
+        }
+    }
+}
+
 /// One op.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Op {

@@ -10,7 +10,9 @@ pub use config::{
     preset, Attention, DenseNetConfig, Encoder, ModelConfig, ResNetConfig, MICRO, PAPER, PRESETS,
 };
 pub use cost::OpCost;
-pub use graph::{graph_size, lower, Buffer, BufferKind, Graph, Op, OpKind, Shape, Tag, View};
+pub use graph::{
+    graph_size, lower, Buffer, BufferKind, Graph, Op, OpKind, Shape, Stage, Tag, View,
+};
 
 /// (ops, buffers) of the MICRO graph.
 pub const MICRO_SIZE: (usize, usize) = graph_size(&MICRO);

@@ -121,6 +121,16 @@ enum Command {
         #[arg(long)]
         dump: Option<PathBuf>,
     },
+    /// Localize scans with a packed model through the no_std core: poses,
+    /// ground truth where the sequence has it, and time per stage.
+    Localize {
+        /// Packed model (.rlm).
+        #[arg(long)]
+        model: PathBuf,
+        /// Scan PNGs or sequence folders.
+        #[arg(required = true)]
+        inputs: Vec<PathBuf>,
+    },
     /// Write the small deterministic fixture sequence (see fixtures/README.md).
     Fixtures {
         /// Sequence folder to write.
@@ -197,6 +207,7 @@ fn main() -> ExitCode {
         Command::RunReference { model, scan, dump } => {
             cmd_run_reference(&model, &scan, dump.as_deref())
         }
+        Command::Localize { model, inputs } => cmd_localize(&model, &inputs),
         Command::Fixtures { out, seed, scans } => write_fixture_sequence(
             &out,
             &FixtureSpec {
@@ -520,6 +531,105 @@ fn cmd_run_reference(model: &Path, scan: &Path, dump: Option<&Path>) -> AnyResul
         scan.timestamp_us(),
         p,
         raw.log_q
+    );
+    Ok(())
+}
+
+/// Every scan named by `inputs`, with its sequence when it came from one.
+fn scans_with_sequences(
+    inputs: &[PathBuf],
+) -> AnyResult<Vec<(PathBuf, Option<std::rc::Rc<Sequence>>)>> {
+    let mut out = Vec::new();
+    for input in inputs {
+        if input.is_dir() {
+            let seq = std::rc::Rc::new(Sequence::open(input, ScanGeometry::CTS350X)?);
+            out.extend(
+                seq.scan_timestamps()
+                    .map(|ts| (seq.scan_path(ts), Some(seq.clone()))),
+            );
+        } else {
+            out.push((input.clone(), None));
+        }
+    }
+    Ok(out)
+}
+
+fn cmd_localize(model: &Path, inputs: &[PathBuf]) -> AnyResult<()> {
+    let bytes = std::fs::read(model).map_err(|e| format!("{}: {e}", model.display()))?;
+    let mut loc =
+        radarloc_host::localize::open(&bytes).map_err(|e| format!("{}: {e}", model.display()))?;
+    let scans = scans_with_sequences(inputs)?;
+    println!(
+        "{} ({} bytes, {}) through the no_std core, {} scans",
+        model.display(),
+        bytes.len(),
+        loc.name(),
+        scans.len()
+    );
+    println!(
+        "{:<18} {:>12} {:>12} {:>7} {:>8}  {:>12} {:>12} {:>8}  {:>6} {:>6} {:>6} {:>6} {:>7}",
+        "timestamp",
+        "northing",
+        "easting",
+        "down",
+        "yaw°",
+        "gt northing",
+        "gt easting",
+        "gt yaw°",
+        "front",
+        "att",
+        "enc",
+        "head",
+        "ms"
+    );
+    let ms = |d: std::time::Duration| d.as_secs_f64() * 1e3;
+    let mut total = radarloc_host::localize::StageTimes::default();
+    for (path, seq) in &scans {
+        let scan = RadarScan::read_png(path, ScanGeometry::CTS350X)?;
+        let r = loc.localize(&scan)?;
+        let t = r.pose.translation;
+        let (_, _, yaw) = r.pose.rotation.euler_angles();
+        let truth = seq
+            .as_ref()
+            .and_then(|s| s.pose_at(scan.timestamp_us()).ok())
+            .map_or_else(
+                || format!("{:>12} {:>12} {:>8}", "-", "-", "-"),
+                |g| {
+                    format!(
+                        "{:>12.2} {:>12.2} {:>8.2}",
+                        g.northing,
+                        g.easting,
+                        g.yaw.to_degrees()
+                    )
+                },
+            );
+        println!(
+            "{:<18} {:>12.2} {:>12.2} {:>7.2} {:>8.2}  {truth}  {:>6.2} {:>6.2} {:>6.2} {:>6.2} {:>7.2}{}",
+            scan.timestamp_us(),
+            t.x,
+            t.y,
+            t.z,
+            yaw.to_degrees(),
+            ms(r.times.front_end),
+            ms(r.times.attention),
+            ms(r.times.encoder),
+            ms(r.times.head),
+            ms(r.times.total()),
+            if r.report.is_nominal() { "" } else { "  (off-nominal rows)" }
+        );
+        total.front_end += r.times.front_end;
+        total.attention += r.times.attention;
+        total.encoder += r.times.encoder;
+        total.head += r.times.head;
+    }
+    let n = scans.len().max(1) as f64;
+    println!(
+        "mean per scan: front end {:.2} ms, attention {:.2} ms, encoder {:.2} ms, head {:.3} ms, total {:.2} ms",
+        ms(total.front_end) / n,
+        ms(total.attention) / n,
+        ms(total.encoder) / n,
+        ms(total.head) / n,
+        ms(total.total()) / n
     );
     Ok(())
 }

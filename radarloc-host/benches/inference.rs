@@ -1,0 +1,69 @@
+//! MICRO inference on the host: the no_std core's interpreter beside the
+//! plain integer reference and the f32 reference, on the shipped seeded
+//! MICRO blob and a fixture scan; throughput in MACs; and the whole chain
+//! (front end + inference) per scan (README "Inference speed").
+//!
+//! `cargo bench -p radarloc-host --bench inference`
+
+use std::hint::black_box;
+
+use criterion::{criterion_group, criterion_main, Criterion, Throughput};
+use radarloc_core::interpreter::{Interpreter, MicroModel};
+use radarloc_core::model::{MICRO, MICRO_ARENA_BYTES, MICRO_GRAPH};
+use radarloc_core::ScanGeometry;
+use radarloc_host::frontend::{lut_for, model_input};
+use radarloc_host::nn::blob::read_blob;
+use radarloc_host::nn::float_ref::FloatModel;
+use radarloc_host::nn::int_ref::IntModel;
+use radarloc_host::nn::weights::Weights;
+use radarloc_host::oxford::Sequence;
+
+fn fixtures() -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../fixtures")
+}
+
+fn or_die<T, E: std::fmt::Display>(r: Result<T, E>) -> T {
+    r.unwrap_or_else(|e| panic!("{e}"))
+}
+
+fn bench_inference(c: &mut Criterion) {
+    let seq = or_die(Sequence::open(
+        &fixtures().join("sequences/street-a"),
+        ScanGeometry::CTS350X,
+    ));
+    let scan = or_die(seq.read_scan(0));
+    let blob = or_die(std::fs::read(fixtures().join("models/micro-seeded.rlm")));
+    let image = or_die(model_input(&MICRO, &scan));
+    let lut = or_die(lut_for(ScanGeometry::CTS350X, MICRO.input));
+    let macs = MICRO_GRAPH.total_cost().macs;
+
+    let mut arena = vec![0i8; MICRO_ARENA_BYTES];
+    let mut net = or_die(Interpreter::new(
+        or_die(MicroModel::micro(&blob)),
+        &mut arena,
+    ));
+    let int = IntModel::new(or_die(read_blob(&blob)));
+    let float = or_die(FloatModel::new(MICRO, Weights::init(&MICRO, 1)));
+
+    let mut group = c.benchmark_group("micro_inference");
+    group.throughput(Throughput::Elements(macs));
+    group.sample_size(20);
+    group.bench_function("core_int8", |b| b.iter(|| net.run_image(black_box(&image))));
+    group.bench_function("integer_reference", |b| {
+        b.iter(|| int.forward(black_box(&image)))
+    });
+    group.bench_function("float_reference", |b| {
+        b.iter(|| float.forward(black_box(&image)))
+    });
+    group.finish();
+
+    let mut group = c.benchmark_group("micro_scan");
+    group.sample_size(20);
+    group.bench_function("front_end_and_inference", |b| {
+        b.iter(|| net.run_scan(&lut, black_box(&scan.polar())))
+    });
+    group.finish();
+}
+
+criterion_group!(benches, bench_inference);
+criterion_main!(benches);
