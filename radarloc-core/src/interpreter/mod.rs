@@ -209,8 +209,13 @@ impl<'g, 'b, 'a, const O: usize, const B: usize> Interpreter<'g, 'b, 'a, O, B> {
             .get(usize::from(view.buffer))
             .ok_or(Error::InvalidGraph)?;
         let plane = b.shape.plane();
-        let start = base + usize::from(view.c0) * plane;
-        Ok(start..start + usize::from(view.c) * plane)
+        let at = |c: u16| usize::from(c).checked_mul(plane);
+        let start = at(view.c0).and_then(|o| o.checked_add(base));
+        let len = at(view.c);
+        match (start, len) {
+            (Some(s), Some(l)) => s.checked_add(l).map(|e| s..e).ok_or(Error::InvalidGraph),
+            _ => Err(Error::InvalidGraph),
+        }
     }
 
     fn input_range(&self) -> Result<Range<usize>, Error> {
