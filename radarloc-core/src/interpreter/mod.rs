@@ -34,7 +34,7 @@ use core::ops::Range;
 
 use crate::blob::TensorCursor;
 use crate::error::Error;
-use crate::kernels::{self as k, Activation, ConvInput, Dims, Window};
+use crate::kernels::{self as k, ConvInput, Dims, Window};
 use crate::model::graph::{Op, OpKind, Tag, View};
 use crate::model::{MicroGraph, PaperGraph, MICRO, MICRO_GRAPH, PAPER, PAPER_GRAPH};
 use crate::polar::{
@@ -322,6 +322,7 @@ impl<'g, 'b, 'a, const O: usize, const B: usize> Interpreter<'g, 'b, 'a, O, B> {
             return Ok(());
         }
         let (out, [x, y]) = arena::split(self.arena, out_range, ins)?;
+        let offsets = |relu| k::OffsetParams::new(za, zo, relu);
         match op.kind {
             OpKind::Quantize => match source {
                 Source::Image(image) => k::quantize_u8(image, out),
@@ -339,72 +340,32 @@ impl<'g, 'b, 'a, const O: usize, const B: usize> Interpreter<'g, 'b, 'a, O, B> {
                     h: in_dims.h,
                     w: in_dims.w,
                 },
-                -za,
-                Window {
-                    k: usize::from(kk),
-                    stride: usize::from(stride),
-                    pad: usize::from(pad),
-                },
+                offsets(relu),
+                Window::from_op(kk, stride, pad),
                 t.weights,
                 t.bias,
                 t.quant,
-                zo,
-                Activation::for_output(zo, relu),
                 out,
                 out_dims,
             ),
-            OpKind::Affine { relu } => k::affine_s8(
-                x,
-                in_dims,
-                -za,
-                t.weights,
-                t.bias,
-                t.quant,
-                zo,
-                Activation::for_output(zo, relu),
-                out,
-            ),
+            OpKind::Affine { relu } => {
+                k::affine_s8(x, in_dims, offsets(relu), t.weights, t.bias, t.quant, out)
+            }
             OpKind::MaxPool { k: kk, stride, pad } => {
-                let w = Window {
-                    k: usize::from(kk),
-                    stride: usize::from(stride),
-                    pad: usize::from(pad),
-                };
-                k::max_pool_s8(x, in_dims, w, out, out_dims)
+                k::max_pool_s8(x, in_dims, Window::from_op(kk, stride, pad), out, out_dims)
             }
             OpKind::AvgPool { k: kk, stride } => {
-                let w = Window {
-                    k: usize::from(kk),
-                    stride: usize::from(stride),
-                    pad: 0,
-                };
-                k::avgpool_s8(x, in_dims, w, out, out_dims)
+                k::avgpool_s8(x, in_dims, Window::from_op(kk, stride, 0), out, out_dims)
             }
             OpKind::Upsample2x => k::upsample2x_s8(x, in_dims, -za, first, zo, out, out_dims),
             OpKind::Mean { groups } => k::mean_s8(x, usize::from(groups), -za, first, zo, out),
             OpKind::Sigmoid => k::sigmoid_s8(x, t.table, out),
             OpKind::Mul => k::elementwise_mul_s8(x, -za, y, -zb, first, zo, out),
-            OpKind::Add { relu } => k::elementwise_add_s8(
-                x,
-                -za,
-                y,
-                -zb,
-                t.quant,
-                zo,
-                Activation::for_output(zo, relu),
-                out,
-            ),
+            OpKind::Add { relu } => k::elementwise_add_s8(x, y, -zb, offsets(relu), t.quant, out),
             OpKind::GlobalAvgPool => k::global_avgpool_s8(x, in_dims, out),
-            OpKind::FullyConnected { relu } => k::fully_connected_s8(
-                x,
-                -za,
-                t.weights,
-                t.bias,
-                t.quant,
-                zo,
-                Activation::for_output(zo, relu),
-                out,
-            ),
+            OpKind::FullyConnected { relu } => {
+                k::fully_connected_s8(x, offsets(relu), t.weights, t.bias, t.quant, out)
+            }
         }
     }
 }

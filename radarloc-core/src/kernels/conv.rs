@@ -10,8 +10,7 @@
 //!
 //! Control flow depends on the shapes only, never on the data.
 
-use super::params::{Activation, Dims, LeI32s, PerChannelQuant, Window};
-use super::requant::requantize;
+use super::params::{Dims, LeI32s, OffsetParams, PerChannelQuant, Window};
 use crate::error::Error;
 
 /// Output pixels accumulated at once (128 B of stack).
@@ -88,19 +87,18 @@ fn valid_span(
 ///
 /// `filter` is `[cout][cin][k][k]`, `bias` and `quant` have `cout` entries,
 /// `out` is `cout × oh × ow` with `oh`, `ow` the window's output sizes.
-#[allow(clippy::too_many_arguments)]
+#[allow(clippy::too_many_arguments)] // the operand list of CMSIS-NN's arm_convolve_s8
 pub fn convolve_s8(
     input: &ConvInput<'_>,
-    input_offset: i32,
+    params: OffsetParams,
     window: Window,
     filter: &[i8],
     bias: LeI32s<'_>,
     quant: PerChannelQuant<'_>,
-    output_offset: i32,
-    act: Activation,
     out: &mut [i8],
     out_dims: Dims,
 ) -> Result<(), Error> {
+    let input_offset = params.input_offset;
     let cin = input.channels().ok_or(Error::OperandShape)?;
     let Window { k, stride, pad } = window;
     let cout = out_dims.c;
@@ -133,7 +131,7 @@ pub fn convolve_s8(
         .enumerate()
     {
         let b = bias.get(co).ok_or(Error::OperandShape)?;
-        let (m, s) = quant.get(co).ok_or(Error::OperandShape)?;
+        let mq = quant.get(co).ok_or(Error::OperandShape)?;
         for (oy, out_row) in out_plane.chunks_exact_mut(ow).enumerate() {
             for (tile, out_tile) in out_row.chunks_mut(TILE).enumerate() {
                 let ox0 = tile * TILE;
@@ -171,7 +169,7 @@ pub fn convolve_s8(
                     }
                 }
                 for (o, &a) in out_tile.iter_mut().zip(&acc) {
-                    *o = requantize(a, m, s, output_offset, act.min, act.max);
+                    *o = params.requantize(a, mq);
                 }
             }
         }

@@ -1,7 +1,7 @@
 //! Elementwise and per-channel kernels: quantize, affine (BatchNorm),
 //! ×2 nearest upsample, mean of groups, sigmoid table, mul, add.
 
-use super::params::{Activation, Dims, LeI32s, PerChannelQuant};
+use super::params::{Dims, LeI32s, OffsetParams, PerChannelQuant};
 use super::requant::{multiply_by_quantized_multiplier, requantize};
 use crate::blob::format::ADD_LEFT_SHIFT;
 use crate::error::Error;
@@ -19,16 +19,13 @@ pub fn quantize_u8(image: &[u8], out: &mut [i8]) -> Result<(), Error> {
 
 /// Per-channel affine (folded BatchNorm) + optional ReLU:
 /// `y = clamp(MBQM(bias[c] + w[c]·(x + input_offset), m[c], s[c]) + output_offset)`.
-#[allow(clippy::too_many_arguments)]
 pub fn affine_s8(
     input: &[i8],
     dims: Dims,
-    input_offset: i32,
+    params: OffsetParams,
     weights: &[i8],
     bias: LeI32s<'_>,
     quant: PerChannelQuant<'_>,
-    output_offset: i32,
-    act: Activation,
     out: &mut [i8],
 ) -> Result<(), Error> {
     let plane = dims.plane();
@@ -48,11 +45,11 @@ pub fn affine_s8(
         .enumerate()
     {
         let b = bias.get(c).ok_or(Error::OperandShape)?;
-        let (m, s) = quant.get(c).ok_or(Error::OperandShape)?;
+        let mq = quant.get(c).ok_or(Error::OperandShape)?;
         let w = i32::from(w);
         for (o, &v) in y.iter_mut().zip(x) {
-            let acc = b.wrapping_add(w * (i32::from(v) + input_offset));
-            *o = requantize(acc, m, s, output_offset, act.min, act.max);
+            let acc = b.wrapping_add(w * (i32::from(v) + params.input_offset));
+            *o = params.requantize(acc, mq);
         }
     }
     Ok(())
@@ -167,17 +164,16 @@ pub fn elementwise_mul_s8(
 
 /// TFLite `ADD`: both inputs shifted left by 2²⁰, rescaled to a common
 /// scale (`quant` entries 0 and 1), summed and requantized (entry 2).
-#[allow(clippy::too_many_arguments)]
+/// `params.input_offset` applies to `a`.
 pub fn elementwise_add_s8(
     a: &[i8],
-    a_offset: i32,
     b: &[i8],
     b_offset: i32,
+    params: OffsetParams,
     quant: PerChannelQuant<'_>,
-    output_offset: i32,
-    act: Activation,
     out: &mut [i8],
 ) -> Result<(), Error> {
+    let a_offset = params.input_offset;
     let (Some((m1, s1)), Some((m2, s2)), Some((m3, s3))) =
         (quant.get(0), quant.get(1), quant.get(2))
     else {
@@ -191,7 +187,7 @@ pub fn elementwise_add_s8(
             multiply_by_quantized_multiplier((i32::from(x) + a_offset) << ADD_LEFT_SHIFT, m1, s1);
         let y =
             multiply_by_quantized_multiplier((i32::from(y) + b_offset) << ADD_LEFT_SHIFT, m2, s2);
-        *o = requantize(x.wrapping_add(y), m3, s3, output_offset, act.min, act.max);
+        *o = params.requantize(x.wrapping_add(y), (m3, s3));
     }
     Ok(())
 }

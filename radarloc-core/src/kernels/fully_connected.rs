@@ -1,8 +1,7 @@
 //! Fully connected layers: int8 → int8 with per-output requantization, and
 //! the last layer of a head, int8 → f32 (`acc · dequant[o]`).
 
-use super::params::{Activation, LeF32s, LeI32s, PerChannelQuant};
-use super::requant::requantize;
+use super::params::{LeF32s, LeI32s, OffsetParams, PerChannelQuant};
 use crate::error::Error;
 
 /// The wrapping int32 accumulator of output `o`.
@@ -13,28 +12,21 @@ fn dot(input: &[i8], input_offset: i32, weights: &[i8], bias: i32) -> i32 {
     })
 }
 
-fn check(input: &[i8], filter: &[i8], bias: LeI32s<'_>, outputs: usize) -> Result<(), Error> {
-    if filter.len() != outputs * input.len() || bias.len() != outputs || input.is_empty() {
-        return Err(Error::OperandShape);
-    }
-    Ok(())
-}
-
-/// `out[o] = clamp(MBQM(bias[o] + Σ w[o][i]·(x[i] + input_offset)) + output_offset)`;
-/// `filter` is `[out][in]`.
-#[allow(clippy::too_many_arguments)]
-pub fn fully_connected_s8(
+/// Visits every output with its accumulator after checking the operands.
+fn for_each_output<T>(
     input: &[i8],
     input_offset: i32,
     filter: &[i8],
     bias: LeI32s<'_>,
-    quant: PerChannelQuant<'_>,
-    output_offset: i32,
-    act: Activation,
-    out: &mut [i8],
+    out: &mut [T],
+    extra_len: usize,
+    mut f: impl FnMut(usize, i32) -> Result<T, Error>,
 ) -> Result<(), Error> {
-    check(input, filter, bias, out.len())?;
-    if quant.len() != out.len() {
+    if filter.len() != out.len() * input.len()
+        || bias.len() != out.len()
+        || extra_len != out.len()
+        || input.is_empty()
+    {
         return Err(Error::OperandShape);
     }
     for (o, (y, w)) in out
@@ -43,17 +35,30 @@ pub fn fully_connected_s8(
         .enumerate()
     {
         let b = bias.get(o).ok_or(Error::OperandShape)?;
-        let (m, s) = quant.get(o).ok_or(Error::OperandShape)?;
-        *y = requantize(
-            dot(input, input_offset, w, b),
-            m,
-            s,
-            output_offset,
-            act.min,
-            act.max,
-        );
+        *y = f(o, dot(input, input_offset, w, b))?;
     }
     Ok(())
+}
+
+/// `out[o] = clamp(MBQM(bias[o] + Σ w[o][i]·(x[i] + input_offset)) + output_offset)`;
+/// `filter` is `[out][in]`.
+pub fn fully_connected_s8(
+    input: &[i8],
+    params: OffsetParams,
+    filter: &[i8],
+    bias: LeI32s<'_>,
+    quant: PerChannelQuant<'_>,
+    out: &mut [i8],
+) -> Result<(), Error> {
+    for_each_output(
+        input,
+        params.input_offset,
+        filter,
+        bias,
+        out,
+        quant.len(),
+        |o, acc| Ok(params.requantize(acc, quant.get(o).ok_or(Error::OperandShape)?)),
+    )
 }
 
 /// The last layer: `out[o] = (bias[o] + Σ w·(x + input_offset)) as f32 · dequant[o]`.
@@ -65,18 +70,13 @@ pub fn fully_connected_f32_out(
     dequant: LeF32s<'_>,
     out: &mut [f32],
 ) -> Result<(), Error> {
-    check(input, filter, bias, out.len())?;
-    if dequant.len() != out.len() {
-        return Err(Error::OperandShape);
-    }
-    for (o, (y, w)) in out
-        .iter_mut()
-        .zip(filter.chunks_exact(input.len()))
-        .enumerate()
-    {
-        let b = bias.get(o).ok_or(Error::OperandShape)?;
-        let d = dequant.get(o).ok_or(Error::OperandShape)?;
-        *y = dot(input, input_offset, w, b) as f32 * d;
-    }
-    Ok(())
+    for_each_output(
+        input,
+        input_offset,
+        filter,
+        bias,
+        out,
+        dequant.len(),
+        |o, acc| Ok(acc as f32 * dequant.get(o).ok_or(Error::OperandShape)?),
+    )
 }

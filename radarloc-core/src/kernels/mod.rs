@@ -29,7 +29,7 @@ pub use elementwise::{
     upsample2x_s8,
 };
 pub use fully_connected::{fully_connected_f32_out, fully_connected_s8};
-pub use params::{Activation, Dims, LeF32s, LeI32s, PerChannelQuant, Window};
+pub use params::{Activation, Dims, LeF32s, LeI32s, OffsetParams, PerChannelQuant, Window};
 pub use pool::{avgpool_s8, global_avgpool_s8, max_pool_s8};
 pub use requant::{
     multiply_by_quantized_multiplier, rounded_mean, rounding_divide_by_pot,

@@ -41,6 +41,15 @@ pub struct Window {
 }
 
 impl Window {
+    /// A window from a graph op's fields.
+    pub const fn from_op(k: u8, stride: u8, pad: u8) -> Self {
+        Self {
+            k: k as usize,
+            stride: stride as usize,
+            pad: pad as usize,
+        }
+    }
+
     /// Output size along one axis for an input of `size` (0 if the window
     /// does not fit or the stride is 0).
     pub const fn out_size(&self, size: usize) -> usize {
@@ -79,6 +88,43 @@ impl Activation {
             min: if relu { zo } else { -128 },
             max: 127,
         }
+    }
+}
+
+/// The offsets and clamp every requantizing kernel takes (the fields
+/// CMSIS-NN's `cmsis_nn_conv_params` / `cmsis_nn_fc_params` share).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct OffsetParams {
+    /// −(input zero point).
+    pub input_offset: i32,
+    /// Output zero point.
+    pub output_offset: i32,
+    /// Clamp after requantization.
+    pub activation: Activation,
+}
+
+impl OffsetParams {
+    /// Offsets for input zero point `zi` and output zero point `zo`, with or
+    /// without a fused ReLU.
+    pub const fn new(zi: i32, zo: i32, relu: bool) -> Self {
+        Self {
+            input_offset: -zi,
+            output_offset: zo,
+            activation: Activation::for_output(zo, relu),
+        }
+    }
+
+    /// `clamp(MBQM(acc, m, s) + output_offset)`.
+    #[inline(always)]
+    pub(super) fn requantize(&self, acc: i32, (m, s): (i32, i32)) -> i8 {
+        super::requant::requantize(
+            acc,
+            m,
+            s,
+            self.output_offset,
+            self.activation.min,
+            self.activation.max,
+        )
     }
 }
 

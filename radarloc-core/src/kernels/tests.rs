@@ -156,8 +156,8 @@ proptest! {
         let bias_bytes = le(&bias);
         convolve_s8(
             &ConvInput { parts: [&parts[0], &parts[1]], h, w },
-            -c.zi, win, &filter, LeI32s::new(&bias_bytes).unwrap(), q, c.zo,
-            Activation::for_output(c.zo, c.relu), &mut out, Dims::new(c.cout, oh, ow),
+            OffsetParams::new(c.zi, c.zo, c.relu), win, &filter, LeI32s::new(&bias_bytes).unwrap(), q,
+            &mut out, Dims::new(c.cout, oh, ow),
         ).unwrap();
         let planes: Vec<&[i8]> = parts.iter().flat_map(|p| p.chunks_exact(h * w)).collect();
         for co in 0..c.cout {
@@ -231,14 +231,14 @@ proptest! {
         let q = PerChannelQuant { multiplier: LeI32s::new(&m).unwrap(), shift: LeI32s::new(&s).unwrap() };
         let (m0, s0) = q.get(0).unwrap();
         let lo = if relu { zo } else { -128 };
-        let act = Activation::for_output(zo, relu);
+        let params = OffsetParams::new(za, zo, relu);
 
         let mut y = vec![0i8; n];
         elementwise_mul_s8(&a, -za, &b, -zb, (m0, s0), zo, &mut y).unwrap();
         for i in 0..n {
             prop_assert_eq!(y[i], requant_ref((a[i] as i32 - za) * (b[i] as i32 - zb), m0, s0, zo, -128));
         }
-        elementwise_add_s8(&a, -za, &b, -zb, q, zo, act, &mut y).unwrap();
+        elementwise_add_s8(&a, &b, -zb, params, q, &mut y).unwrap();
         let (m1, s1) = q.get(1).unwrap();
         let (m2, s2) = q.get(2).unwrap();
         for i in 0..n {
@@ -252,7 +252,7 @@ proptest! {
         let (am, ash) = quant(seed ^ 13, c);
         let aq = PerChannelQuant { multiplier: LeI32s::new(&am).unwrap(), shift: LeI32s::new(&ash).unwrap() };
         let bias_bytes = le(&bias);
-        affine_s8(&a, Dims::new(c, h, w), -za, &wts, LeI32s::new(&bias_bytes).unwrap(), aq, zo, act, &mut y).unwrap();
+        affine_s8(&a, Dims::new(c, h, w), params, &wts, LeI32s::new(&bias_bytes).unwrap(), aq, &mut y).unwrap();
         for i in 0..n {
             let ch = i / (h * w);
             let (mc, sc) = aq.get(ch).unwrap();
@@ -295,7 +295,7 @@ proptest! {
         let (m, s) = quant(seed ^ 9, cout);
         let q = PerChannelQuant { multiplier: LeI32s::new(&m).unwrap(), shift: LeI32s::new(&s).unwrap() };
         let mut y = vec![0i8; cout];
-        fully_connected_s8(&x, -zi, &wts, LeI32s::new(&bias_bytes).unwrap(), q, zo, Activation::for_output(zo, relu), &mut y).unwrap();
+        fully_connected_s8(&x, OffsetParams::new(zi, zo, relu), &wts, LeI32s::new(&bias_bytes).unwrap(), q, &mut y).unwrap();
         let deq: Vec<u8> = (0..cout).flat_map(|i| (0.001f32 * (i as f32 + 1.0)).to_le_bytes()).collect();
         let mut f = vec![0f32; cout];
         fully_connected_f32_out(&x, -zi, &wts, LeI32s::new(&bias_bytes).unwrap(), LeF32s::new(&deq).unwrap(), &mut f).unwrap();
@@ -327,13 +327,11 @@ fn kernels_reject_mismatched_operands() {
     assert_eq!(
         convolve_s8(
             &input,
-            0,
+            OffsetParams::new(0, 0, false),
             win,
             &[0; 8],
             LeI32s::default(),
             none,
-            0,
-            Activation::for_output(0, false),
             &mut y,
             Dims::new(1, 3, 4)
         ),
