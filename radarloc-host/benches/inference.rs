@@ -28,7 +28,7 @@ fn or_die<T, E: std::fmt::Display>(r: Result<T, E>) -> T {
 
 fn bench_inference(c: &mut Criterion) {
     let seq = or_die(Sequence::open(
-        &fixtures().join("sequences/street-a"),
+        &fixtures().join("sim/2019-01-10-13-30-44"),
         ScanGeometry::CTS350X,
     ));
     let scan = or_die(seq.read_scan(0));

@@ -13,8 +13,8 @@ use radarloc_host::frontend::lut_for;
 use radarloc_host::oxford::Sequence;
 
 fn fixture_scan() -> radarloc_host::oxford::RadarScan {
-    let dir =
-        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../fixtures/sequences/street-a");
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../fixtures/sim/2019-01-10-13-30-44");
     let seq = match Sequence::open(&dir, ScanGeometry::CTS350X) {
         Ok(s) => s,
         Err(e) => panic!("{e}"),

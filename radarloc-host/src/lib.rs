@@ -3,15 +3,15 @@
 //! - [`oxford`]: Oxford Radar RobotCar dataset I/O (scan PNGs, timestamps,
 //!   INS/GPS/odometry CSVs, sequence folders).
 //! - [`cartesian`]: the plain f64 reference of the polar→Cartesian front end.
-//! - [`fixtures`]: the small deterministic scan generator behind `fixtures/`.
 //! - [`frontend`]: conversion through the core, and comparison with the reference.
 //! - [`nn`]: the float and integer references, PTQ and the blob writer.
+//! - [`sim`]: the FMCW radar world simulator (Oxford-layout output).
 //! - [`localize`]: scans → poses through the no_std core, timed per stage.
 #![warn(missing_docs)]
 
 pub mod cartesian;
-pub mod fixtures;
 pub mod frontend;
 pub mod localize;
 pub mod nn;
 pub mod oxford;
+pub mod sim;

@@ -11,9 +11,18 @@ pub fn fixtures_dir() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../fixtures")
 }
 
-/// The front-end fixture sequence (see `fixtures/README.md`).
+/// The simulated fixture traversals (see `fixtures/README.md`): a
+/// training traversal in sun, then a test traversal in rain.
+pub const FIXTURE_SEQUENCES: [&str; 2] = ["sim/2019-01-10-13-30-44", "sim/2019-01-11-13-46-45"];
+
+/// The first fixture traversal (sun, 4 scans).
 pub fn fixture_sequence() -> Sequence {
-    let dir = fixtures_dir().join("sequences/street-a");
+    open_fixture(FIXTURE_SEQUENCES[0])
+}
+
+/// Fixture sequence `name` (one of [`FIXTURE_SEQUENCES`]).
+pub fn open_fixture(name: &str) -> Sequence {
+    let dir = fixtures_dir().join(name);
     Sequence::open(&dir, ScanGeometry::CTS350X)
         .unwrap_or_else(|e| panic!("fixture sequence {}: {e}", dir.display()))
 }

@@ -19,7 +19,7 @@ use radarloc_tests::{
 
 #[test]
 fn micro_core_equals_integer_reference_on_every_layer() {
-    let images = fixture_images(&MICRO, 3);
+    let images = fixture_images(&MICRO, 4);
     for seed in [1, 2] {
         let q = seeded_quant_model(MICRO, seed, &images);
         let blob = write_blob(&q).unwrap();
@@ -57,7 +57,7 @@ fn paper_core_equals_integer_reference_on_every_layer() {
 
 #[test]
 fn image_scan_and_pushed_rows_give_the_same_pose() {
-    let images = fixture_images(&MICRO, 3);
+    let images = fixture_images(&MICRO, 4);
     let q = seeded_quant_model(MICRO, 3, &images);
     let blob = write_blob(&q).unwrap();
     let lut = lut_for(ScanGeometry::CTS350X, MICRO.input).unwrap();
@@ -97,7 +97,7 @@ fn image_scan_and_pushed_rows_give_the_same_pose() {
 fn shipped_seeded_blob_is_reproducible() {
     let shipped =
         std::fs::read(radarloc_tests::fixtures_dir().join("models/micro-seeded.rlm")).unwrap();
-    let images = fixture_images(&MICRO, 3);
+    let images = fixture_images(&MICRO, 4);
     let made = write_blob(&seeded_quant_model(MICRO, 1, &images)).unwrap();
     assert!(
         made == shipped,

@@ -86,7 +86,7 @@ fn int8_vs_float(cfg: ModelConfig, scans: usize) -> (f32, f32) {
 
 #[test]
 fn micro_int8_tracks_float() {
-    let (worst, scale) = int8_vs_float(MICRO, 3);
+    let (worst, scale) = int8_vs_float(MICRO, 4);
     assert!(worst <= 0.05 * scale, "int8 deviates {worst} of {scale}");
 }
 

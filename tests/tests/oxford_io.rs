@@ -72,13 +72,13 @@ fn csv_and_timestamp_files_round_trip() {
 fn sequence_opens_in_time_order_with_poses() {
     let seq = fixture_sequence();
     let stamps: Vec<i64> = seq.scan_timestamps().collect();
-    assert_eq!(stamps.len(), 3);
+    assert_eq!(stamps.len(), 4);
     assert!(stamps.windows(2).all(|w| w[0] < w[1]));
     for (i, &ts) in stamps.iter().enumerate() {
         assert_eq!(seq.read_scan(i).unwrap().timestamp_us(), ts);
         let pose = seq.pose_at(ts).unwrap();
         assert_eq!(pose.timestamp, ts);
-        assert!(pose.northing > 5_000_000.0 && pose.yaw.abs() < 0.1);
+        assert!(pose.northing > 5_000_000.0 && pose.yaw.abs() <= std::f64::consts::PI);
     }
     // An exact INS record comes back unchanged; between records it interpolates.
     let ins = seq.ins().unwrap();
@@ -330,7 +330,7 @@ fn bad_timestamp_files_and_sequences() {
     // A scan with no pose: the INS file ends before the last scan.
     let seq_dir = dir.path().join("seq");
     copy_dir(
-        &radarloc_tests::fixtures_dir().join("sequences/street-a"),
+        &radarloc_tests::fixtures_dir().join(radarloc_tests::FIXTURE_SEQUENCES[0]),
         &seq_dir,
     );
     let seq = Sequence::open(&seq_dir, G).unwrap();

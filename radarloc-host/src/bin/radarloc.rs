@@ -8,7 +8,6 @@ use indicatif::{ProgressBar, ProgressStyle};
 use radarloc_core::model::{preset, ModelConfig};
 use radarloc_core::{CartesianGrid, ScanGeometry};
 use radarloc_host::cartesian::Sampling;
-use radarloc_host::fixtures::{write_fixture_sequence, FixtureSpec};
 use radarloc_host::frontend::model_input;
 use radarloc_host::frontend::{compare_with_reference, convert, lut_for, Agreement, ImageSummary};
 use radarloc_host::nn::blob::{read_blob, write_blob};
@@ -43,6 +42,19 @@ enum Command {
         out: PathBuf,
         #[command(flatten)]
         grid: GridArgs,
+        /// Display gain of the written PNGs: pixel = clip(rint(gain·value))
+        /// (the shared reference picture uses 2). The summary is of the raw image.
+        #[arg(long, default_value_t = 1.0)]
+        gain: f64,
+    },
+    /// Put grey PNGs side by side (same height) into one picture.
+    Montage {
+        /// Output PNG.
+        #[arg(long)]
+        out: PathBuf,
+        /// Input PNGs, left to right.
+        #[arg(required = true)]
+        inputs: Vec<PathBuf>,
     },
     /// Compare the core's images with the f64 reference, pixel by pixel.
     CompareReference {
@@ -131,17 +143,33 @@ enum Command {
         #[arg(required = true)]
         inputs: Vec<PathBuf>,
     },
-    /// Write the small deterministic fixture sequence (see fixtures/README.md).
-    Fixtures {
-        /// Sequence folder to write.
+    /// Simulate an Oxford-layout dataset: a procedural town, traversals of
+    /// its closed route, a Navtech CTS350-X model (deterministic from the seed).
+    Simulate {
+        /// Output folder (one sequence folder per traversal, world.json, map.png).
         #[arg(long)]
         out: PathBuf,
-        /// RNG seed.
+        /// Seed of the town and the traversals.
         #[arg(long, default_value_t = 1)]
         seed: u64,
-        /// Number of scans.
-        #[arg(long, default_value_t = 3)]
-        scans: usize,
+        /// Route length, km (at least).
+        #[arg(long, default_value_t = 2.0)]
+        route_km: f64,
+        /// Traversals (the first half, rounded up, are training traversals).
+        #[arg(long, default_value_t = 10)]
+        traversals: usize,
+        /// Scans per traversal (default: one full loop of the route).
+        #[arg(long)]
+        scans: Option<usize>,
+        /// Worker threads.
+        #[arg(long, default_value_t = 2)]
+        threads: usize,
+    },
+    /// Statistics of raw scans beside the real Oxford figures.
+    ScanStats {
+        /// Scan PNGs or sequence folders.
+        #[arg(required = true)]
+        inputs: Vec<PathBuf>,
     },
 }
 
@@ -175,7 +203,13 @@ type AnyResult<T> = Result<T, Box<dyn std::error::Error>>;
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Convert { inputs, out, grid } => cmd_convert(&inputs, &out, grid),
+        Command::Convert {
+            inputs,
+            out,
+            grid,
+            gain,
+        } => cmd_convert(&inputs, &out, grid, gain),
+        Command::Montage { out, inputs } => cmd_montage(&out, &inputs),
         Command::CompareReference {
             inputs,
             grid,
@@ -208,15 +242,24 @@ fn main() -> ExitCode {
             cmd_run_reference(&model, &scan, dump.as_deref())
         }
         Command::Localize { model, inputs } => cmd_localize(&model, &inputs),
-        Command::Fixtures { out, seed, scans } => write_fixture_sequence(
-            &out,
-            &FixtureSpec {
+        Command::Simulate {
+            out,
+            seed,
+            route_km,
+            traversals,
+            scans,
+            threads,
+        } => cmd_simulate(
+            &radarloc_host::sim::SimConfig {
                 seed,
+                route_km,
+                traversals,
                 scans,
-                ..FixtureSpec::default()
             },
-        )
-        .map_err(Into::into),
+            &out,
+            threads,
+        ),
+        Command::ScanStats { inputs } => cmd_scan_stats(&inputs),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -253,7 +296,7 @@ fn progress(len: usize) -> ProgressBar {
     bar
 }
 
-fn cmd_convert(inputs: &[PathBuf], out: &Path, args: GridArgs) -> AnyResult<()> {
+fn cmd_convert(inputs: &[PathBuf], out: &Path, args: GridArgs, gain: f64) -> AnyResult<()> {
     let grid = args.grid();
     let lut = lut_for(ScanGeometry::CTS350X, grid)?;
     std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
@@ -280,9 +323,14 @@ fn cmd_convert(inputs: &[PathBuf], out: &Path, args: GridArgs) -> AnyResult<()> 
         let c = convert(&lut, &scan, args.crossover)?;
         let s = ImageSummary::of(&c.image);
         let ts = scan.timestamp_us();
+        let shown: Vec<u8> = c
+            .image
+            .iter()
+            .map(|&v| (gain * f64::from(v)).round().clamp(0.0, 255.0) as u8)
+            .collect();
         write_grey_png(
             &out.join(format!("{ts}.png")),
-            &c.image,
+            &shown,
             u32::from(grid.width),
             u32::from(grid.width),
         )?;
@@ -631,5 +679,76 @@ fn cmd_localize(model: &Path, inputs: &[PathBuf]) -> AnyResult<()> {
         ms(total.head) / n,
         ms(total.total()) / n
     );
+    Ok(())
+}
+
+fn cmd_simulate(cfg: &radarloc_host::sim::SimConfig, out: &Path, threads: usize) -> AnyResult<()> {
+    let total = radarloc_host::sim::total_scans(cfg);
+    let bar = progress(total);
+    let start = std::time::Instant::now();
+    let dirs = radarloc_host::sim::simulate(cfg, out, threads, &|n| bar.set_position(n as u64))?;
+    bar.finish_and_clear();
+    let secs = start.elapsed().as_secs_f64();
+    for d in &dirs {
+        let seq = Sequence::open(d, ScanGeometry::CTS350X)?;
+        println!("{:<32} {:>6} scans", d.display(), seq.len());
+    }
+    println!(
+        "wrote {total} scans in {} traversals to {} in {secs:.1} s ({:.1} scans/s on {threads} threads); world.json, map.png",
+        dirs.len(),
+        out.display(),
+        total as f64 / secs
+    );
+    Ok(())
+}
+
+fn cmd_scan_stats(inputs: &[PathBuf]) -> AnyResult<()> {
+    let scans = scan_paths(inputs)?
+        .iter()
+        .map(|p| RadarScan::read_png(p, ScanGeometry::CTS350X))
+        .collect::<Result<Vec<_>, _>>()?;
+    let stats = radarloc_host::sim::stats::ScanStats::of(&scans);
+    print!(
+        "{}",
+        stats.table(
+            "these",
+            &radarloc_host::sim::stats::ScanStats::REAL,
+            "real (shared/reference)"
+        )
+    );
+    Ok(())
+}
+
+fn cmd_montage(out: &Path, inputs: &[PathBuf]) -> AnyResult<()> {
+    let mut images = Vec::new();
+    for p in inputs {
+        let file = std::fs::File::open(p).map_err(|e| format!("{}: {e}", p.display()))?;
+        let mut dec = png::Decoder::new(std::io::BufReader::new(file));
+        dec.set_transformations(png::Transformations::EXPAND | png::Transformations::STRIP_16);
+        let mut reader = dec
+            .read_info()
+            .map_err(|e| format!("{}: {e}", p.display()))?;
+        let mut buf = vec![0; reader.output_buffer_size().ok_or("image too large")?];
+        let info = reader
+            .next_frame(&mut buf)
+            .map_err(|e| format!("{}: {e}", p.display()))?;
+        if info.color_type != png::ColorType::Grayscale {
+            return Err(format!("{}: not a grey PNG", p.display()).into());
+        }
+        images.push((info.width as usize, info.height as usize, buf));
+    }
+    let h = images.iter().map(|i| i.1).max().ok_or("no inputs")?;
+    let gap = 8;
+    let w: usize = images.iter().map(|i| i.0).sum::<usize>() + gap * (images.len() - 1);
+    let mut pixels = vec![255u8; w * h];
+    let mut x0 = 0;
+    for (iw, ih, buf) in &images {
+        for y in 0..*ih {
+            pixels[y * w + x0..y * w + x0 + iw].copy_from_slice(&buf[y * iw..(y + 1) * iw]);
+        }
+        x0 += iw + gap;
+    }
+    write_grey_png(out, &pixels, w as u32, h as u32)?;
+    println!("wrote {} ({w}×{h})", out.display());
     Ok(())
 }

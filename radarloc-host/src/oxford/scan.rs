@@ -150,6 +150,16 @@ impl RadarScan {
         encode_grey(&self.raw, w, h).unwrap_or_default()
     }
 
+    /// The scan as PNG bytes with a chosen compression (the simulator
+    /// writes large datasets with a fast one).
+    pub fn encode_png_with(&self, compression: png::Compression) -> Vec<u8> {
+        let (w, h) = (
+            self.geometry.row_bytes() as u32,
+            u32::from(self.geometry.azimuths),
+        );
+        encode_grey_with(&self.raw, w, h, compression).unwrap_or_default()
+    }
+
     /// Writes the scan PNG.
     pub fn write_png(&self, path: &Path) -> Result<()> {
         std::fs::write(path, self.encode_png()).map_err(|e| OxfordError::io(path, e))
@@ -189,11 +199,21 @@ fn check_rows(raw: &[u8], path: &Path, geometry: &ScanGeometry) -> Result<()> {
 /// An 8-bit greyscale PNG of `width × height` bytes (fails only if
 /// `pixels` is not `width·height` bytes).
 pub fn encode_grey(pixels: &[u8], width: u32, height: u32) -> Result<Vec<u8>, png::EncodingError> {
+    encode_grey_with(pixels, width, height, png::Compression::High)
+}
+
+/// [`encode_grey`] with a chosen compression level.
+pub fn encode_grey_with(
+    pixels: &[u8],
+    width: u32,
+    height: u32,
+    compression: png::Compression,
+) -> Result<Vec<u8>, png::EncodingError> {
     let mut out = Vec::new();
     let mut encoder = png::Encoder::new(&mut out, width, height);
     encoder.set_color(png::ColorType::Grayscale);
     encoder.set_depth(png::BitDepth::Eight);
-    encoder.set_compression(png::Compression::High);
+    encoder.set_compression(compression);
     let mut writer = encoder.write_header()?;
     writer.write_image_data(pixels)?;
     writer.finish()?;

@@ -1,0 +1,213 @@
+//! One traversal of the route: its name, split, weather, motion, which
+//! parking slots are taken, and its own moving road users.
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+use super::geom::{rectangle, Kind, Primitive, Shape, Vec2};
+use super::radar::Condition;
+use super::route::{Motion, Path};
+use super::scene::StaticIndex;
+use super::town::{materials, Town, PAVEMENT, ROAD_HALF_WIDTH};
+
+/// Training or held-out test traversal.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Split {
+    /// Used for training.
+    Train,
+    /// Held out.
+    Test,
+}
+
+/// What a traversal is, as written to `world.json` and `<seq>/sim.json`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TraversalSpec {
+    /// Folder name, dataset style (`2019-01-14-12-05-52`).
+    pub name: String,
+    /// Train or test.
+    pub split: Split,
+    /// Weather.
+    pub condition: Condition,
+    /// RNG seed of everything that differs between traversals.
+    pub seed: u64,
+    /// UNIX µs of t = 0.
+    pub start_us: i64,
+}
+
+/// A road user moving along a straight road.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Mover {
+    /// What it is.
+    pub kind: MoverKind,
+    /// Position at t = 0.
+    pub origin: Vec2,
+    /// Direction of travel (unit).
+    pub direction: Vec2,
+    /// Speed, m/s.
+    pub speed: f64,
+    /// Distance after which it wraps back to `origin` (the road's length).
+    pub span: f64,
+    /// Distance from `origin` at t = 0.
+    pub phase: f64,
+}
+
+/// Kinds of road users.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum MoverKind {
+    /// Car.
+    Car,
+    /// Bus.
+    Bus,
+    /// Cyclist.
+    Cyclist,
+    /// Pedestrian.
+    Pedestrian,
+}
+
+impl Mover {
+    /// Its primitives at `t`.
+    pub fn at(&self, t: f64) -> Vec<Primitive> {
+        let c = self.origin.add(
+            self.direction
+                .scale((self.phase + self.speed * t).rem_euclid(self.span)),
+        );
+        let h = self.direction.y.atan2(self.direction.x);
+        let m = |shape| Primitive {
+            shape,
+            material: materials::CAR,
+            kind: Kind::Mover,
+        };
+        match self.kind {
+            MoverKind::Car => rectangle(c, h, 4.5, 1.8).map(m).to_vec(),
+            MoverKind::Bus => rectangle(c, h, 11.0, 2.5).map(m).to_vec(),
+            MoverKind::Cyclist | MoverKind::Pedestrian => vec![Primitive {
+                shape: Shape::Circle {
+                    c,
+                    r: if self.kind == MoverKind::Cyclist {
+                        0.45
+                    } else {
+                        0.3
+                    },
+                },
+                material: materials::PERSON,
+                kind: Kind::Mover,
+            }],
+        }
+    }
+}
+
+/// A traversal ready to simulate.
+#[derive(Clone, Debug)]
+pub struct Traversal {
+    /// Its spec.
+    pub spec: TraversalSpec,
+    /// How it drives.
+    pub motion: Motion,
+    /// The static world plus the cars parked this time, indexed.
+    pub scene: StaticIndex,
+    /// Its road users.
+    pub movers: Vec<Mover>,
+}
+
+impl Traversal {
+    /// Draws everything that is specific to this traversal.
+    pub fn new(
+        spec: TraversalSpec,
+        town: &Town,
+        path: &Path,
+        duration: f64,
+        town_seed: u64,
+    ) -> Self {
+        let mut rng = ChaCha8Rng::seed_from_u64(spec.seed ^ 0x7A_AE);
+        let motion = Motion::new(path, spec.seed, duration, town_seed);
+        let parked = town
+            .parking
+            .iter()
+            .filter(|_| rng.random_bool(0.65))
+            .flat_map(|slot| slot.car());
+        let scene = StaticIndex::new(town.statics.iter().copied().chain(parked).collect());
+        let (x0, x1) = (town.rows[0], *town.rows.last().unwrap_or(&0.0));
+        let (y0, y1) = (town.cols[0], *town.cols.last().unwrap_or(&0.0));
+        let count = ((town.rows.len() + town.cols.len()) * 6) as u32;
+        let movers = (0..count)
+            .map(|_| {
+                let kind = match rng.random_range(0..100) {
+                    0..=54 => MoverKind::Car,
+                    55..=62 => MoverKind::Bus,
+                    63..=77 => MoverKind::Cyclist,
+                    _ => MoverKind::Pedestrian,
+                };
+                let forward = rng.random_bool(0.5);
+                let sign = if forward { 1.0 } else { -1.0 };
+                let (lateral, speed) = match kind {
+                    MoverKind::Car => (3.0, rng.random_range(5.0..12.0)),
+                    MoverKind::Bus => (3.2, rng.random_range(5.0..9.0)),
+                    MoverKind::Cyclist => (ROAD_HALF_WIDTH - 1.0, rng.random_range(3.5..6.5)),
+                    MoverKind::Pedestrian => {
+                        (ROAD_HALF_WIDTH + PAVEMENT * 0.5, rng.random_range(1.0..1.6))
+                    }
+                };
+                // Keep left: the lateral offset is to the left of travel.
+                let mut m = if rng.random_bool(0.5) {
+                    let x = town.rows[rng.random_range(0..town.rows.len())];
+                    let direction = Vec2::new(0.0, sign);
+                    let origin = Vec2::new(x, if forward { y0 } else { y1 })
+                        .add(direction.left().scale(lateral));
+                    Mover {
+                        kind,
+                        origin,
+                        direction,
+                        speed,
+                        span: (y1 - y0).max(1.0),
+                        phase: 0.0,
+                    }
+                } else {
+                    let y = town.cols[rng.random_range(0..town.cols.len())];
+                    let direction = Vec2::new(sign, 0.0);
+                    let origin = Vec2::new(if forward { x0 } else { x1 }, y)
+                        .add(direction.left().scale(lateral));
+                    Mover {
+                        kind,
+                        origin,
+                        direction,
+                        speed,
+                        span: (x1 - x0).max(1.0),
+                        phase: 0.0,
+                    }
+                };
+                // Somewhere along its road at t = 0 (it wraps at the town's edge).
+                m.phase = rng.random_range(0.0..m.span);
+                m
+            })
+            .collect();
+        Self {
+            spec,
+            motion,
+            scene,
+            movers,
+        }
+    }
+
+    /// The movers near `centre` at `t` (within `reach` m, but none within
+    /// 6 m: nothing drives through the sensor).
+    pub fn movers_at(&self, t: f64, centre: Vec2, reach: f64) -> Vec<Primitive> {
+        let centre_of = |p: &Primitive| match p.shape {
+            Shape::Segment { a, b } => a.add(b).scale(0.5),
+            Shape::Circle { c, .. } => c,
+        };
+        let mut out = Vec::new();
+        for m in &self.movers {
+            let prims = m.at(t);
+            let d = prims
+                .first()
+                .map_or(f64::INFINITY, |p| centre_of(p).sub(centre).norm());
+            if d > 6.0 && d < reach {
+                out.extend(prims);
+            }
+        }
+        out
+    }
+}
