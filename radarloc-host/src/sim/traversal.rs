@@ -151,32 +151,29 @@ impl Traversal {
                     }
                 };
                 // Keep left: the lateral offset is to the left of travel.
-                let mut m = if rng.random_bool(0.5) {
+                // An east–west or a north–south road, entered from its end.
+                let (edge, direction, span) = if rng.random_bool(0.5) {
                     let x = town.rows[rng.random_range(0..town.rows.len())];
-                    let direction = Vec2::new(0.0, sign);
-                    let origin = Vec2::new(x, if forward { y0 } else { y1 })
-                        .add(direction.left().scale(lateral));
-                    Mover {
-                        kind,
-                        origin,
-                        direction,
-                        speed,
-                        span: (y1 - y0).max(1.0),
-                        phase: 0.0,
-                    }
+                    (
+                        Vec2::new(x, if forward { y0 } else { y1 }),
+                        Vec2::new(0.0, sign),
+                        y1 - y0,
+                    )
                 } else {
                     let y = town.cols[rng.random_range(0..town.cols.len())];
-                    let direction = Vec2::new(sign, 0.0);
-                    let origin = Vec2::new(if forward { x0 } else { x1 }, y)
-                        .add(direction.left().scale(lateral));
-                    Mover {
-                        kind,
-                        origin,
-                        direction,
-                        speed,
-                        span: (x1 - x0).max(1.0),
-                        phase: 0.0,
-                    }
+                    (
+                        Vec2::new(if forward { x0 } else { x1 }, y),
+                        Vec2::new(sign, 0.0),
+                        x1 - x0,
+                    )
+                };
+                let mut m = Mover {
+                    kind,
+                    origin: edge.add(direction.left().scale(lateral)),
+                    direction,
+                    speed,
+                    span: span.max(1.0),
+                    phase: 0.0,
                 };
                 // Somewhere along its road at t = 0 (it wraps at the town's edge).
                 m.phase = rng.random_range(0.0..m.span);
