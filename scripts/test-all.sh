@@ -10,3 +10,8 @@ cargo build -p radarloc-core --release --target thumbv7em-none-eabihf
 # Host unit tests, doc tests and the cross-crate suites (the test profile is
 # optimized, with overflow checks on).
 cargo test --workspace
+
+# Training (feature `train`, burn with the flex CPU backend): the export
+# conformance test (burn ≡ the float reference), and a smoke run whose loss
+# falls and which resumes exactly from its checkpoint.
+cargo test -p radarloc-host --features train --lib train

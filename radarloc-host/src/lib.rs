@@ -6,6 +6,7 @@
 //! - [`frontend`]: conversion through the core, and comparison with the reference.
 //! - [`nn`]: the float and integer references, PTQ and the blob writer.
 //! - [`sim`]: the FMCW radar world simulator (Oxford-layout output).
+//! - `train` (feature `train`): the network in burn, the loss, the training loop.
 //! - [`localize`]: scans → poses through the no_std core, timed per stage.
 #![warn(missing_docs)]
 
@@ -15,3 +16,5 @@ pub mod localize;
 pub mod nn;
 pub mod oxford;
 pub mod sim;
+#[cfg(feature = "train")]
+pub mod train;

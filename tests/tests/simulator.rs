@@ -162,7 +162,12 @@ fn rain_raises_the_floor_near_the_sensor() {
 #[test]
 fn committed_fixtures_are_what_the_documented_command_writes() {
     let dir = tempfile::tempdir().unwrap();
-    let cfg = SimConfig { seed: 1, route_km: 2.0, traversals: 2, scans: Some(4) };
+    let cfg = SimConfig {
+        seed: 1,
+        route_km: 2.0,
+        traversals: 2,
+        scans: Some(4),
+    };
     simulate(&cfg, dir.path(), 2, &|_| {}).unwrap();
     let committed = files(&radarloc_tests::fixtures_dir().join("sim"));
     let made = files(dir.path());
@@ -171,6 +176,10 @@ fn committed_fixtures_are_what_the_documented_command_writes() {
         made.iter().map(|f| &f.0).collect::<Vec<_>>()
     );
     for (c, m) in committed.iter().zip(&made) {
-        assert!(c.1 == m.1, "fixtures/sim/{} is stale: remake it with fixtures/README.md's command", c.0);
+        assert!(
+            c.1 == m.1,
+            "fixtures/sim/{} is stale: remake it with fixtures/README.md's command",
+            c.0
+        );
     }
 }

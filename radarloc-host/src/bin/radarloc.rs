@@ -165,12 +165,66 @@ enum Command {
         #[arg(long, default_value_t = 2)]
         threads: usize,
     },
+    /// Train a preset on Oxford-layout sequences (burn, flex CPU backend;
+    /// build with `--features train`).
+    #[cfg(feature = "train")]
+    Train(TrainArgs),
     /// Statistics of raw scans beside the real Oxford figures.
     ScanStats {
         /// Scan PNGs or sequence folders.
         #[arg(required = true)]
         inputs: Vec<PathBuf>,
     },
+}
+
+#[cfg(feature = "train")]
+#[derive(clap::Args, Debug, Clone)]
+struct TrainArgs {
+    /// Dataset folder holding the sequence folders.
+    #[arg(long)]
+    data: PathBuf,
+    /// Training sequences (folder names under --data).
+    #[arg(long, required = true, num_args = 1..)]
+    train: Vec<String>,
+    /// Validation sequence (mean errors reported per epoch).
+    #[arg(long)]
+    val: Option<String>,
+    /// Base preset (MICRO or PAPER).
+    #[arg(long, default_value = "MICRO")]
+    preset: String,
+    /// Attention module (the paper's Table II ablation).
+    #[arg(long, default_value = "unet++", value_parser = ["none", "unet", "unet++"])]
+    attention: String,
+    /// Encoder (Table II ablation).
+    #[arg(long, default_value = "densenet", value_parser = ["densenet", "resnet"])]
+    encoder: String,
+    /// Train with L_gp only (no relative-pose term).
+    #[arg(long)]
+    no_geometric: bool,
+    /// Epochs in all (a resumed run continues up to this).
+    #[arg(long, default_value_t = 10)]
+    epochs: usize,
+    /// Samples per step (each of 4 consecutive scans).
+    #[arg(long, default_value_t = 8)]
+    batch: usize,
+    /// Scans between consecutive scans of a sample.
+    #[arg(long, default_value_t = 2)]
+    skip: usize,
+    /// Adam learning rate.
+    #[arg(long, default_value_t = 1e-4)]
+    lr: f64,
+    /// At most this many steps per epoch.
+    #[arg(long)]
+    max_steps: Option<usize>,
+    /// Seed of the initial weights and the sampling.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Checkpoint folder (weights.safetensors, epoch-E.safetensors, state.json, …).
+    #[arg(long)]
+    out: PathBuf,
+    /// Continue the run checkpointed in --out.
+    #[arg(long)]
+    resume: bool,
 }
 
 #[derive(clap::Args, Debug, Clone, Copy)]
@@ -260,6 +314,8 @@ fn main() -> ExitCode {
             threads,
         ),
         Command::ScanStats { inputs } => cmd_scan_stats(&inputs),
+        #[cfg(feature = "train")]
+        Command::Train(args) => cmd_train(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -750,5 +806,99 @@ fn cmd_montage(out: &Path, inputs: &[PathBuf]) -> AnyResult<()> {
     }
     write_grey_png(out, &pixels, w as u32, h as u32)?;
     println!("wrote {} ({w}×{h})", out.display());
+    Ok(())
+}
+
+#[cfg(feature = "train")]
+fn cmd_train(a: &TrainArgs) -> AnyResult<()> {
+    use radarloc_host::train::data::load_sequence;
+    use radarloc_host::train::{TrainConfig, Trainer};
+    let name = match (a.attention.as_str(), a.encoder.as_str()) {
+        ("unet++", "densenet") => a.preset.clone(),
+        ("unet", "densenet") => format!("{}-UNET", a.preset),
+        ("none", "densenet") => format!("{}-NOATT", a.preset),
+        ("unet++", "resnet") => format!("{}-RESNET", a.preset),
+        (att, enc) => return Err(format!(
+            "no preset with attention {att} and encoder {enc}: the ablations vary one at a time"
+        )
+        .into()),
+    };
+    let model = find_preset(&name)?;
+    let load = |seq: &str| -> AnyResult<_> {
+        let dir = a.data.join(seq);
+        let n = Sequence::open(&dir, ScanGeometry::CTS350X)?.len();
+        let bar = progress(n);
+        bar.set_message(seq.to_string());
+        let d = load_sequence(&dir, &model, &|| bar.inc(1))?;
+        bar.finish_and_clear();
+        Ok(d)
+    };
+    let train = a
+        .train
+        .iter()
+        .map(|s| load(s))
+        .collect::<AnyResult<Vec<_>>>()?;
+    let val = a.val.as_deref().map(load).transpose()?;
+    let cfg = TrainConfig {
+        model,
+        epochs: a.epochs,
+        batch: a.batch,
+        scans_per_sample: 4,
+        skip: a.skip,
+        learning_rate: a.lr,
+        geometric: !a.no_geometric,
+        seed: a.seed,
+        max_steps: a.max_steps,
+    };
+    let mut t = if a.resume {
+        Trainer::resume(cfg, &train, &a.out)?
+    } else {
+        Trainer::new(cfg, &train)?
+    };
+    println!(
+        "training {} on {} scans of {} sequences ({} epochs, batch {}×4, lr {})",
+        model.name,
+        train.iter().map(|d| d.images.len()).sum::<usize>(),
+        train.len(),
+        a.epochs,
+        a.batch,
+        a.lr
+    );
+    let bar = ProgressBar::new(0);
+    bar.set_style(
+        ProgressStyle::with_template(
+            "epoch {prefix} [{bar:30}] {pos}/{len} {msg} {elapsed_precise} eta {eta}",
+        )
+        .unwrap_or_else(|_| ProgressStyle::default_bar())
+        .progress_chars("=> "),
+    );
+    let start = std::time::Instant::now();
+    t.run(&train, val.as_ref(), &a.out, &mut |r| {
+        bar.set_length(r.steps as u64);
+        bar.set_position(r.step as u64);
+        bar.set_prefix(r.epoch.to_string());
+        bar.set_message(format!(
+            "loss {:.4} β {:.3} γ {:.3}",
+            r.loss, r.weights[0], r.weights[1]
+        ));
+    })?;
+    bar.finish_and_clear();
+    for e in &t.state().history {
+        println!(
+            "epoch {:>3}: loss {:.4}, β {:.3}, γ {:.3}, val {:.2} m / {:.2}°, {:.0} s",
+            e.epoch,
+            e.loss,
+            e.weights[0],
+            e.weights[1],
+            e.val_translation_m,
+            e.val_rotation_deg,
+            e.seconds
+        );
+    }
+    println!(
+        "{:.0} s; weights in {}",
+        start.elapsed().as_secs_f64(),
+        a.out.join("weights.safetensors").display()
+    );
     Ok(())
 }

@@ -1,0 +1,15 @@
+//! Training in burn (feature `train`): the network driven by the lowered
+//! graph, the paper's geometry-aware loss, data from Oxford-layout
+//! sequences through the core's front end, Adam, checkpoints.
+
+pub mod data;
+pub mod loss;
+pub mod net;
+pub mod targets;
+pub mod trainer;
+
+#[cfg(test)]
+mod tests;
+
+pub use net::{BurnNet, NetParams, OpParams};
+pub use trainer::{TrainConfig, Trainer};
