@@ -5,16 +5,22 @@
 //! - [`cartesian`]: the plain f64 reference of the polar→Cartesian front end.
 //! - [`frontend`]: conversion through the core, and comparison with the reference.
 //! - [`nn`]: the float and integer references, PTQ and the blob writer.
+//! - [`pose`]: pose targets (normalized translation, log q) and error measures.
+//! - [`eval`]: localization errors of float and int8 models, the paper's table.
+//! - [`plots`]: error CDFs and trajectories as PNG.
 //! - [`sim`]: the FMCW radar world simulator (Oxford-layout output).
 //! - `train` (feature `train`): the network in burn, the loss, the training loop.
 //! - [`localize`]: scans → poses through the no_std core, timed per stage.
 #![warn(missing_docs)]
 
 pub mod cartesian;
+pub mod eval;
 pub mod frontend;
 pub mod localize;
 pub mod nn;
 pub mod oxford;
+pub mod plots;
+pub mod pose;
 pub mod sim;
 #[cfg(feature = "train")]
 pub mod train;

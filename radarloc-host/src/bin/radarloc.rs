@@ -169,6 +169,28 @@ enum Command {
     /// build with `--features train`).
     #[cfg(feature = "train")]
     Train(TrainArgs),
+    /// Localization errors per sequence (the paper's table) for the float
+    /// weights and/or the int8 blob, with error CDFs and trajectory plots.
+    Eval {
+        /// Packed int8 model (.rlm), run through the no_std core.
+        #[arg(long)]
+        model: Option<PathBuf>,
+        /// Float weights (.safetensors), run through the f32 reference.
+        #[arg(long)]
+        weights: Option<PathBuf>,
+        /// Dataset folder.
+        #[arg(long)]
+        data: PathBuf,
+        /// Sequences (folder names under --data).
+        #[arg(long, required = true, num_args = 1..)]
+        seqs: Vec<String>,
+        /// Evaluate every k-th scan only.
+        #[arg(long, default_value_t = 1)]
+        every: usize,
+        /// Folder for the plots and results.json.
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// Statistics of raw scans beside the real Oxford figures.
     ScanStats {
         /// Scan PNGs or sequence folders.
@@ -314,6 +336,21 @@ fn main() -> ExitCode {
             threads,
         ),
         Command::ScanStats { inputs } => cmd_scan_stats(&inputs),
+        Command::Eval {
+            model,
+            weights,
+            data,
+            seqs,
+            every,
+            out,
+        } => cmd_eval(
+            model.as_deref(),
+            weights.as_deref(),
+            &data,
+            &seqs,
+            every,
+            out.as_deref(),
+        ),
         #[cfg(feature = "train")]
         Command::Train(args) => cmd_train(&args),
     };
@@ -818,10 +855,12 @@ fn cmd_train(a: &TrainArgs) -> AnyResult<()> {
         ("unet", "densenet") => format!("{}-UNET", a.preset),
         ("none", "densenet") => format!("{}-NOATT", a.preset),
         ("unet++", "resnet") => format!("{}-RESNET", a.preset),
-        (att, enc) => return Err(format!(
+        (att, enc) => {
+            return Err(format!(
             "no preset with attention {att} and encoder {enc}: the ablations vary one at a time"
         )
-        .into()),
+            .into())
+        }
     };
     let model = find_preset(&name)?;
     let load = |seq: &str| -> AnyResult<_> {
@@ -900,5 +939,105 @@ fn cmd_train(a: &TrainArgs) -> AnyResult<()> {
         start.elapsed().as_secs_f64(),
         a.out.join("weights.safetensors").display()
     );
+    Ok(())
+}
+
+fn cmd_eval(
+    model: Option<&Path>,
+    weights: Option<&Path>,
+    data: &Path,
+    seqs: &[String],
+    every: usize,
+    out: Option<&Path>,
+) -> AnyResult<()> {
+    use radarloc_host::eval::{eval_float, eval_int8, table, Summary};
+    if model.is_none() && weights.is_none() {
+        return Err("give --model M.rlm and/or --weights W.safetensors".into());
+    }
+    let blob = model
+        .map(|m| std::fs::read(m).map_err(|e| format!("{}: {e}", m.display())))
+        .transpose()?;
+    let mut int8 = blob
+        .as_deref()
+        .map(radarloc_host::localize::open)
+        .transpose()?;
+    let float = match weights {
+        Some(w) => {
+            let w = Weights::load(w)?;
+            let name = w
+                .config
+                .clone()
+                .ok_or("the weights carry no `config` metadata")?;
+            Some(FloatModel::new(find_preset(&name)?, w)?)
+        }
+        None => None,
+    };
+    let mut rows = Vec::new();
+    let (mut all_f, mut all_q) = (Vec::new(), Vec::new());
+    for name in seqs {
+        let dir = data.join(name);
+        let seq = radarloc_host::eval::open(&dir)?;
+        let seq = if every > 1 { seq.every(every) } else { seq };
+        let bar =
+            progress(seq.len() * (usize::from(float.is_some()) + usize::from(int8.is_some())));
+        bar.set_message(name.clone());
+        let f = float
+            .as_ref()
+            .map(|m| eval_float(m, &seq, &|| bar.inc(1)))
+            .transpose()?;
+        let q = match int8.as_mut() {
+            Some(loc) => Some(eval_int8(loc.as_mut(), &seq, &|| bar.inc(1))?),
+            None => None,
+        };
+        bar.finish_and_clear();
+        if let Some(dir) = out {
+            std::fs::create_dir_all(dir)?;
+            let mut sets: Vec<(&str, &[radarloc_host::eval::ScanResult])> = Vec::new();
+            if let Some(f) = &f {
+                sets.push(("float", f));
+            }
+            if let Some(q) = &q {
+                sets.push(("int8 (core)", q));
+            }
+            radarloc_host::plots::trajectory(
+                &dir.join(format!("trajectory-{name}.png")),
+                name,
+                &sets,
+            )?;
+        }
+        rows.push((
+            name.clone(),
+            f.as_deref().map(Summary::of),
+            q.as_deref().map(Summary::of),
+        ));
+        all_f.extend(f.unwrap_or_default());
+        all_q.extend(q.unwrap_or_default());
+    }
+    let total = (
+        "all".to_string(),
+        (!all_f.is_empty()).then(|| Summary::of(&all_f)),
+        (!all_q.is_empty()).then(|| Summary::of(&all_q)),
+    );
+    rows.push(total);
+    print!("{}", table(&rows));
+    if let Some(dir) = out {
+        let mut sets: Vec<(&str, &[radarloc_host::eval::ScanResult])> = Vec::new();
+        if !all_f.is_empty() {
+            sets.push(("float", &all_f));
+        }
+        if !all_q.is_empty() {
+            sets.push(("int8 (core)", &all_q));
+        }
+        radarloc_host::plots::error_cdfs(&dir.join("error-cdf.png"), &sets)?;
+        let summary: Vec<_> = rows
+            .iter()
+            .map(|(n, f, q)| serde_json::json!({"sequence": n, "float": f, "int8": q}))
+            .collect();
+        std::fs::write(
+            dir.join("results.json"),
+            serde_json::to_string_pretty(&summary)?,
+        )?;
+        println!("plots and results.json in {}", dir.display());
+    }
     Ok(())
 }

@@ -116,6 +116,13 @@ impl Sequence {
         self.scans.iter().map(|s| s.timestamp)
     }
 
+    /// The same sequence keeping every `k`-th scan (for quick evaluations).
+    pub fn every(mut self, k: usize) -> Self {
+        let k = k.max(1);
+        self.scans = self.scans.into_iter().step_by(k).collect();
+        self
+    }
+
     /// Number of scans.
     pub fn len(&self) -> usize {
         self.scans.len()

@@ -7,10 +7,10 @@ use std::path::{Path, PathBuf};
 use radarloc_core::model::ModelConfig;
 use radarloc_core::ScanGeometry;
 
-use super::targets::Target;
 use crate::frontend::model_input;
 use crate::nn::ModelError;
 use crate::oxford::Sequence;
+use crate::pose::Target;
 
 /// One sequence's network inputs and targets.
 #[derive(Clone, Debug)]

@@ -5,7 +5,6 @@
 pub mod data;
 pub mod loss;
 pub mod net;
-pub mod targets;
 pub mod trainer;
 
 #[cfg(test)]

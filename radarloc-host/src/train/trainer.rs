@@ -15,10 +15,10 @@ use serde::{Deserialize, Serialize};
 use super::data::SequenceData;
 use super::loss::{total_loss, LossWeights};
 use super::net::{forward, BurnNet, NetParams};
-use super::targets::{exp_quaternion, rotation_error_deg, Target};
 use crate::nn::float_ref::FloatModel;
 use crate::nn::weights::Weights;
 use crate::nn::ModelError;
+use crate::pose::{exp_quaternion, rotation_error_deg, Target};
 
 /// Everything the optimizer updates.
 #[derive(Module, Debug)]
@@ -133,7 +133,7 @@ impl Trainer {
             .iter()
             .flat_map(|s| s.targets.iter().copied())
             .collect();
-        let (mean, std) = super::targets::normalization(&targets);
+        let (mean, std) = crate::pose::normalization(&targets);
         let mut w = Weights::init(&cfg.model, cfg.seed);
         w.insert(crate::nn::names::TRANSLATION_MEAN, vec![3], mean.to_vec());
         w.insert(crate::nn::names::TRANSLATION_STD, vec![3], std.to_vec());

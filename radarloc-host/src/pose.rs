@@ -1,4 +1,4 @@
-//! Pose targets as the network regresses them: translation normalized by
+//! Poses as the network regresses them: translation normalized by
 //! the training set's mean and std, rotation as log q of the unit
 //! quaternion (hemisphere fixed, q₀ ≥ 0); and the paper's error measures.
 

@@ -1,0 +1,158 @@
+//! Localization errors as the paper reports them: per sequence, mean and
+//! median translation error (m, Euclidean) and rotation error (degrees,
+//! 2·acos|⟨q, q̂⟩|), for the float model (host f32 reference) and the int8
+//! model (the no_std core, front end included).
+
+use radarloc_core::ScanGeometry;
+
+use crate::frontend::model_input;
+use crate::localize::Localize;
+use crate::nn::float_ref::FloatModel;
+use crate::oxford::{RadarScan, Sequence};
+use crate::pose::{exp_quaternion, rotation_error_deg, Target};
+
+/// One scan's ground truth and estimate.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ScanResult {
+    /// Ground truth.
+    pub truth: Target,
+    /// Estimated position, m.
+    pub p: [f64; 3],
+    /// Estimated rotation (w, x, y, z).
+    pub q: [f64; 4],
+    /// Translation error, m.
+    pub translation_m: f64,
+    /// Rotation error, degrees.
+    pub rotation_deg: f64,
+}
+
+impl ScanResult {
+    fn new(truth: Target, p: [f64; 3], q: [f64; 4]) -> Self {
+        let d = (0..3)
+            .map(|i| (p[i] - truth.p[i]).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        Self {
+            truth,
+            p,
+            q,
+            translation_m: d,
+            rotation_deg: rotation_error_deg(q, exp_quaternion(truth.log_q)),
+        }
+    }
+}
+
+/// Mean and median of a set of errors.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct Summary {
+    /// Scans.
+    pub scans: usize,
+    /// Mean translation error, m.
+    pub mean_m: f64,
+    /// Median translation error, m.
+    pub median_m: f64,
+    /// Mean rotation error, °.
+    pub mean_deg: f64,
+    /// Median rotation error, °.
+    pub median_deg: f64,
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        (v[n / 2 - 1] + v[n / 2]) / 2.0
+    }
+}
+
+impl Summary {
+    /// Of `results`.
+    pub fn of(results: &[ScanResult]) -> Self {
+        let n = results.len().max(1) as f64;
+        let t: Vec<f64> = results.iter().map(|r| r.translation_m).collect();
+        let r: Vec<f64> = results.iter().map(|r| r.rotation_deg).collect();
+        Self {
+            scans: results.len(),
+            mean_m: t.iter().sum::<f64>() / n,
+            median_m: median(t),
+            mean_deg: r.iter().sum::<f64>() / n,
+            median_deg: median(r),
+        }
+    }
+}
+
+/// The float model on every scan of `seq`.
+pub fn eval_float(
+    model: &FloatModel,
+    seq: &Sequence,
+    tick: &dyn Fn(),
+) -> Result<Vec<ScanResult>, Box<dyn std::error::Error>> {
+    let (mean, std) = model.weights().normalization();
+    let mut out = Vec::with_capacity(seq.len());
+    for (i, ts) in seq.scan_timestamps().enumerate() {
+        let scan = seq.read_scan(i)?;
+        let truth = Target::from(&seq.pose_at(ts)?);
+        let o = model.forward(&model_input(model.config(), &scan)?)?;
+        let p = core::array::from_fn(|k| f64::from(o.p_norm[k] * std[k] + mean[k]));
+        out.push(ScanResult::new(
+            truth,
+            p,
+            exp_quaternion(o.log_q.map(f64::from)),
+        ));
+        tick();
+    }
+    Ok(out)
+}
+
+/// The int8 model through the no_std core on every scan of `seq`.
+pub fn eval_int8(
+    loc: &mut dyn Localize,
+    seq: &Sequence,
+    tick: &dyn Fn(),
+) -> Result<Vec<ScanResult>, Box<dyn std::error::Error>> {
+    let mut out = Vec::with_capacity(seq.len());
+    for (i, ts) in seq.scan_timestamps().enumerate() {
+        let scan: RadarScan = seq.read_scan(i)?;
+        let truth = Target::from(&seq.pose_at(ts)?);
+        let pose = loc.localize(&scan)?.pose;
+        let p = [pose.translation.x, pose.translation.y, pose.translation.z].map(f64::from);
+        out.push(ScanResult::new(truth, p, pose.q.map(f64::from)));
+        tick();
+    }
+    Ok(out)
+}
+
+/// The paper-style table: one row per sequence, float and int8 side by side.
+pub fn table(rows: &[(String, Option<Summary>, Option<Summary>)]) -> String {
+    let cell = |s: &Option<Summary>, mean: bool| {
+        s.map_or("–".to_string(), |s| {
+            if mean {
+                format!("{:.2} m, {:.2}°", s.mean_m, s.mean_deg)
+            } else {
+                format!("{:.2} m, {:.2}°", s.median_m, s.median_deg)
+            }
+        })
+    };
+    let mut t = String::from("| sequence | scans | float mean | float median | int8 mean | int8 median |\n| --- | --- | --- | --- | --- | --- |\n");
+    for (name, f, q) in rows {
+        let scans = f.or(*q).map_or(0, |s| s.scans);
+        t.push_str(&format!(
+            "| {name} | {scans} | {} | {} | {} | {} |\n",
+            cell(f, true),
+            cell(f, false),
+            cell(q, true),
+            cell(q, false)
+        ));
+    }
+    t
+}
+
+/// Opens a sequence of the CTS350-X.
+pub fn open(dir: &std::path::Path) -> Result<Sequence, crate::oxford::OxfordError> {
+    Sequence::open(dir, ScanGeometry::CTS350X)
+}
