@@ -23,7 +23,13 @@ fn files(dir: &Path) -> Vec<(String, Vec<u8>)> {
     while let Some(d) = stack.pop() {
         for e in std::fs::read_dir(&d).unwrap() {
             let p = e.unwrap().path();
-            if p.is_dir() {
+            let hidden = p
+                .file_name()
+                .is_some_and(|n| n.to_string_lossy().starts_with('.'));
+            if hidden {
+                // Caches (e.g. training's converted images) are not data.
+                continue;
+            } else if p.is_dir() {
                 stack.push(p);
             } else {
                 out.push((

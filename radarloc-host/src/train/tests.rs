@@ -12,10 +12,29 @@ use super::trainer::{TrainConfig, Trainer};
 use crate::nn::float_ref::FloatModel;
 use crate::nn::weights::Weights;
 
+/// The first fixture traversal, loaded from a temporary copy (loading
+/// writes a cache beside the sequence; the fixtures stay untouched).
 fn fixture(cfg: &ModelConfig) -> SequenceData {
-    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../fixtures/sim/2019-01-10-13-30-44");
-    // Into a temporary copy? The cache file is ignored by git; write it in place.
-    load_sequence(&dir, cfg, &|| {}).unwrap()
+    let src = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../fixtures/sim/2019-01-10-13-30-44");
+    let tmp = tempfile::tempdir().unwrap();
+    copy_dir(&src, tmp.path());
+    load_sequence(tmp.path(), cfg, &|| {}).unwrap()
+}
+
+fn copy_dir(from: &std::path::Path, to: &std::path::Path) {
+    std::fs::create_dir_all(to).unwrap();
+    for e in std::fs::read_dir(from).unwrap() {
+        let p = e.unwrap().path();
+        let name = p.file_name().unwrap();
+        if name.to_string_lossy().starts_with('.') {
+            continue;
+        }
+        if p.is_dir() {
+            copy_dir(&p, &to.join(name));
+        } else {
+            std::fs::copy(&p, to.join(name)).unwrap();
+        }
+    }
 }
 
 #[test]
