@@ -12,19 +12,8 @@ use radarloc_host::nn::float_ref::FloatModel;
 use radarloc_host::nn::int_ref::IntModel;
 use radarloc_host::nn::ptq::{calibrate, quantize};
 use radarloc_host::nn::weights::Weights;
+use radarloc_host::pose::exp_quaternion;
 use radarloc_tests::fixture_scans;
-
-/// q = exp(log q) as (w, x, y, z).
-fn exp_map(v: [f32; 3]) -> [f64; 4] {
-    let v = v.map(f64::from);
-    let theta = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
-    let k = if theta > 1e-12 {
-        theta.sin() / theta
-    } else {
-        1.0
-    };
-    [theta.cos(), v[0] * k, v[1] * k, v[2] * k]
-}
 
 /// Largest |int8 − float| of the raw outputs over the fixture scans, and
 /// the largest |float| output (for scale).
@@ -54,7 +43,10 @@ fn int8_vs_float(cfg: ModelConfig, scans: usize) -> (f32, f32) {
             .map(|(a, b)| f64::from(a - b).powi(2))
             .sum::<f64>()
             .sqrt();
-        let (qa, qb) = (exp_map(f.log_q), exp_map(i.log_q));
+        let (qa, qb) = (
+            exp_quaternion(f.log_q.map(f64::from)),
+            exp_quaternion(i.log_q.map(f64::from)),
+        );
         let dot: f64 = qa
             .iter()
             .zip(&qb)
