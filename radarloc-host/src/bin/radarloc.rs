@@ -923,15 +923,13 @@ fn cmd_train(a: &TrainArgs) -> AnyResult<()> {
     })?;
     bar.finish_and_clear();
     for e in &t.state().history {
+        let val = match (e.val_translation_m, e.val_rotation_deg) {
+            (Some(t), Some(r)) => format!("val {t:.2} m / {r:.2}°"),
+            _ => "no validation".to_string(),
+        };
         println!(
-            "epoch {:>3}: loss {:.4}, β {:.3}, γ {:.3}, val {:.2} m / {:.2}°, {:.0} s",
-            e.epoch,
-            e.loss,
-            e.weights[0],
-            e.weights[1],
-            e.val_translation_m,
-            e.val_rotation_deg,
-            e.seconds
+            "epoch {:>3}: loss {:.4}, β {:.3}, γ {:.3}, {val}, {:.0} s",
+            e.epoch, e.loss, e.weights[0], e.weights[1], e.seconds
         );
     }
     println!(

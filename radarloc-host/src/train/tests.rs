@@ -111,11 +111,15 @@ fn a_smoke_run_reduces_the_loss_and_resumes_exactly() {
         losses[11] < losses[0] - 0.1,
         "loss did not fall: {losses:?}"
     );
-    // Checkpoint, resume, and take the same next step on both.
+    // A finished epoch without validation, then checkpoint, resume, and take
+    // the same next step on both.
     let dir = tempfile::tempdir().unwrap();
+    t.run(&data, None, dir.path(), &mut |_| {}).unwrap();
+    assert_eq!(t.state().history.len(), 1);
     t.checkpoint(dir.path()).unwrap();
     let mut r = Trainer::resume(cfg, &data, dir.path()).unwrap();
-    assert_eq!(r.state().step, 12);
+    assert_eq!(r.state().step, t.state().step);
+    assert_eq!(r.state().history, t.state().history);
     let (a, b) = (
         t.step(&data, &batch).unwrap(),
         r.step(&data, &batch).unwrap(),

@@ -78,10 +78,10 @@ pub struct EpochRecord {
     pub loss: f32,
     /// β, γ, β_rel, γ_rel at the end of the epoch.
     pub weights: [f32; 4],
-    /// Validation mean translation error, m.
-    pub val_translation_m: f64,
+    /// Validation mean translation error, m (none without a validation sequence).
+    pub val_translation_m: Option<f64>,
     /// Validation mean rotation error, degrees.
-    pub val_rotation_deg: f64,
+    pub val_rotation_deg: Option<f64>,
     /// Seconds.
     pub seconds: f64,
 }
@@ -304,8 +304,11 @@ impl Trainer {
                 });
             }
             let (val_t, val_r) = match val {
-                Some(v) => evaluate(&self.weights(), &self.cfg.model, v)?,
-                None => (f64::NAN, f64::NAN),
+                Some(v) => {
+                    let (t, r) = evaluate(&self.weights(), &self.cfg.model, v)?;
+                    (Some(t), Some(r))
+                }
+                None => (None, None),
             };
             self.state.epoch = epoch;
             self.state.history.push(EpochRecord {
