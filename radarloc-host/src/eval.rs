@@ -86,45 +86,40 @@ impl Summary {
     }
 }
 
-/// The float model on every scan of `seq`.
-pub fn eval_float(
-    model: &FloatModel,
-    seq: &Sequence,
-    tick: &dyn Fn(),
-) -> Result<Vec<ScanResult>, Box<dyn std::error::Error>> {
-    let (mean, std) = model.weights().normalization();
-    let mut out = Vec::with_capacity(seq.len());
-    for (i, ts) in seq.scan_timestamps().enumerate() {
-        let scan = seq.read_scan(i)?;
-        let truth = Target::from(&seq.pose_at(ts)?);
-        let o = model.forward(&model_input(model.config(), &scan)?)?;
-        let p = core::array::from_fn(|k| f64::from(o.p_norm[k] * std[k] + mean[k]));
-        out.push(ScanResult::new(
-            truth,
-            p,
-            exp_quaternion(o.log_q.map(f64::from)),
-        ));
-        tick();
-    }
-    Ok(out)
-}
+/// Results of one sequence: float and int8, each if its model was given.
+pub type SequenceResults = (Option<Vec<ScanResult>>, Option<Vec<ScanResult>>);
 
-/// The int8 model through the no_std core on every scan of `seq`.
-pub fn eval_int8(
-    loc: &mut dyn Localize,
+/// Runs the float model (f32 reference on the core's front-end image)
+/// and/or the int8 model (the no_std core from the polar scan) on every scan
+/// of `seq`, reading each scan once; `tick` after each scan.
+pub fn eval_sequence(
+    float: Option<&FloatModel>,
+    mut int8: Option<&mut dyn Localize>,
     seq: &Sequence,
     tick: &dyn Fn(),
-) -> Result<Vec<ScanResult>, Box<dyn std::error::Error>> {
-    let mut out = Vec::with_capacity(seq.len());
+) -> Result<SequenceResults, Box<dyn std::error::Error>> {
+    let normalization = float.map(|m| m.weights().normalization());
+    let (mut fs, mut qs) = (Vec::new(), Vec::new());
     for (i, ts) in seq.scan_timestamps().enumerate() {
         let scan: RadarScan = seq.read_scan(i)?;
         let truth = Target::from(&seq.pose_at(ts)?);
-        let pose = loc.localize(&scan)?.pose;
-        let p = [pose.translation.x, pose.translation.y, pose.translation.z].map(f64::from);
-        out.push(ScanResult::new(truth, p, pose.q.map(f64::from)));
+        if let (Some(model), Some((mean, std))) = (float, normalization) {
+            let o = model.forward(&model_input(model.config(), &scan)?)?;
+            let p = core::array::from_fn(|k| f64::from(o.p_norm[k] * std[k] + mean[k]));
+            fs.push(ScanResult::new(
+                truth,
+                p,
+                exp_quaternion(o.log_q.map(f64::from)),
+            ));
+        }
+        if let Some(loc) = int8.as_deref_mut() {
+            let pose = loc.localize(&scan)?.pose;
+            let p = [pose.translation.x, pose.translation.y, pose.translation.z].map(f64::from);
+            qs.push(ScanResult::new(truth, p, pose.q.map(f64::from)));
+        }
         tick();
     }
-    Ok(out)
+    Ok((float.map(|_| fs), int8.map(|_| qs)))
 }
 
 /// The paper-style table: one row per sequence, float and int8 side by side.

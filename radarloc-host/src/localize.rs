@@ -43,6 +43,15 @@ impl StageTimes {
     }
 }
 
+impl std::ops::AddAssign for StageTimes {
+    fn add_assign(&mut self, o: Self) {
+        self.front_end += o.front_end;
+        self.attention += o.attention;
+        self.encoder += o.encoder;
+        self.head += o.head;
+    }
+}
+
 /// One localized scan.
 #[derive(Clone, Copy, Debug)]
 pub struct Localized {

@@ -54,19 +54,19 @@ fn same_seed_same_bytes_and_another_seed_differs() {
         scans: Some(3),
         ..small()
     };
-    simulate(&cfg, a.path(), 2, &|_| {}).unwrap();
-    simulate(&cfg, b.path(), 1, &|_| {}).unwrap();
+    simulate(&cfg, a.path(), 2, &|_, _| {}).unwrap();
+    simulate(&cfg, b.path(), 1, &|_, _| {}).unwrap();
     let (fa, fb) = (files(a.path()), files(b.path()));
     assert!(fa.len() > 2 * 3 + 8, "{} files", fa.len());
     assert!(fa == fb, "two runs of one seed differ");
-    simulate(&SimConfig { seed: 12, ..cfg }, c.path(), 2, &|_| {}).unwrap();
+    simulate(&SimConfig { seed: 12, ..cfg }, c.path(), 2, &|_, _| {}).unwrap();
     assert_ne!(fa, files(c.path()));
 }
 
 #[test]
 fn odometry_composed_scan_to_scan_reproduces_the_ins() {
     let dir = tempfile::tempdir().unwrap();
-    let seqs = simulate(&small(), dir.path(), 2, &|_| {}).unwrap();
+    let seqs = simulate(&small(), dir.path(), 2, &|_, _| {}).unwrap();
     assert!(dir.path().join("world.json").is_file() && dir.path().join("map.png").is_file());
     for seq_dir in seqs {
         let seq = Sequence::open(&seq_dir, ScanGeometry::CTS350X).unwrap();
@@ -136,7 +136,7 @@ fn rain_raises_the_floor_near_the_sensor() {
         },
         dir.path(),
         2,
-        &|_| {},
+        &|_, _| {},
     )
     .unwrap();
     let stats = |d: &Path| {
@@ -174,7 +174,7 @@ fn committed_fixtures_are_what_the_documented_command_writes() {
         traversals: 2,
         scans: Some(4),
     };
-    simulate(&cfg, dir.path(), 2, &|_| {}).unwrap();
+    simulate(&cfg, dir.path(), 2, &|_, _| {}).unwrap();
     let committed = files(&radarloc_tests::fixtures_dir().join("sim"));
     let made = files(dir.path());
     assert_eq!(

@@ -365,16 +365,10 @@ fn main() -> ExitCode {
 
 /// Every scan named by `inputs`: PNG files as they are, sequence folders in time order.
 fn scan_paths(inputs: &[PathBuf]) -> AnyResult<Vec<PathBuf>> {
-    let mut paths = Vec::new();
-    for input in inputs {
-        if input.is_dir() {
-            let seq = Sequence::open(input, ScanGeometry::CTS350X)?;
-            paths.extend(seq.scan_timestamps().map(|ts| seq.scan_path(ts)));
-        } else {
-            paths.push(input.clone());
-        }
-    }
-    Ok(paths)
+    Ok(scans_with_sequences(inputs)?
+        .into_iter()
+        .map(|(path, _)| path)
+        .collect())
 }
 
 fn progress(len: usize) -> ProgressBar {
@@ -758,10 +752,7 @@ fn cmd_localize(model: &Path, inputs: &[PathBuf]) -> AnyResult<()> {
             ms(r.times.total()),
             if r.report.is_nominal() { "" } else { "  (off-nominal rows)" }
         );
-        total.front_end += r.times.front_end;
-        total.attention += r.times.attention;
-        total.encoder += r.times.encoder;
-        total.head += r.times.head;
+        total += r.times;
     }
     let n = scans.len().max(1) as f64;
     println!(
@@ -776,15 +767,19 @@ fn cmd_localize(model: &Path, inputs: &[PathBuf]) -> AnyResult<()> {
 }
 
 fn cmd_simulate(cfg: &radarloc_host::sim::SimConfig, out: &Path, threads: usize) -> AnyResult<()> {
-    let total = radarloc_host::sim::total_scans(cfg);
-    let bar = progress(total);
+    let bar = progress(0);
     let start = std::time::Instant::now();
-    let dirs = radarloc_host::sim::simulate(cfg, out, threads, &|n| bar.set_position(n as u64))?;
+    let dirs = radarloc_host::sim::simulate(cfg, out, threads, &|done, total| {
+        bar.set_length(total as u64);
+        bar.set_position(done as u64);
+    })?;
     bar.finish_and_clear();
     let secs = start.elapsed().as_secs_f64();
+    let mut total = 0;
     for d in &dirs {
         let seq = Sequence::open(d, ScanGeometry::CTS350X)?;
         println!("{:<32} {:>6} scans", d.display(), seq.len());
+        total += seq.len();
     }
     println!(
         "wrote {total} scans in {} traversals to {} in {secs:.1} s ({:.1} scans/s on {threads} threads); world.json, map.png",
@@ -948,7 +943,7 @@ fn cmd_eval(
     every: usize,
     out: Option<&Path>,
 ) -> AnyResult<()> {
-    use radarloc_host::eval::{eval_float, eval_int8, table, Summary};
+    use radarloc_host::eval::{eval_sequence, table, Summary};
     if model.is_none() && weights.is_none() {
         return Err("give --model M.rlm and/or --weights W.safetensors".into());
     }
@@ -976,17 +971,15 @@ fn cmd_eval(
         let dir = data.join(name);
         let seq = radarloc_host::eval::open(&dir)?;
         let seq = if every > 1 { seq.every(every) } else { seq };
-        let bar =
-            progress(seq.len() * (usize::from(float.is_some()) + usize::from(int8.is_some())));
+        let bar = progress(seq.len());
         bar.set_message(name.clone());
-        let f = float
-            .as_ref()
-            .map(|m| eval_float(m, &seq, &|| bar.inc(1)))
-            .transpose()?;
-        let q = match int8.as_mut() {
-            Some(loc) => Some(eval_int8(loc.as_mut(), &seq, &|| bar.inc(1))?),
-            None => None,
-        };
+        let (f, q) = eval_sequence(
+            float.as_ref(),
+            int8.as_deref_mut()
+                .map(|l| l as &mut dyn radarloc_host::localize::Localize),
+            &seq,
+            &|| bar.inc(1),
+        )?;
         bar.finish_and_clear();
         if let Some(dir) = out {
             std::fs::create_dir_all(dir)?;

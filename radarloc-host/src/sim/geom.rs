@@ -145,6 +145,11 @@ pub struct Hit {
 }
 
 impl Primitive {
+    /// Whether it is part of the static world (not parked, not moving).
+    pub fn is_static(&self) -> bool {
+        !matches!(self.kind, Kind::ParkedCar | Kind::Mover)
+    }
+
     /// First intersection of the ray `o + t·d` (`d` unit) with `t` in `(t_min, t_max)`.
     pub fn intersect(&self, o: Vec2, d: Vec2, t_min: f64, t_max: f64) -> Option<Hit> {
         match self.shape {

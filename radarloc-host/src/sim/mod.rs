@@ -123,22 +123,24 @@ impl World {
             .collect()
     }
 
-    /// How many scans `scans` means for this route (one loop if `None`).
-    fn scan_count(&self, scans: Option<usize>) -> (usize, f64) {
+    /// Seconds of motion a traversal of `scans` needs (one loop if `None`).
+    fn duration(&self, scans: Option<usize>) -> f64 {
         match scans {
-            Some(n) => (n, n as f64 * TURN_US as f64 * 1e-6 + 2.0),
+            Some(n) => n as f64 * TURN_US as f64 * 1e-6 + 2.0,
             // One loop at the slowest cruise speed, with stops.
-            None => {
-                let duration = self.path.length() / 5.0 + 120.0;
-                (0, duration)
-            }
+            None => self.path.length() / 5.0 + 120.0,
         }
     }
 
     /// The traversal of `spec`, long enough for `scans`.
     pub fn traversal(&self, spec: TraversalSpec, scans: Option<usize>) -> Traversal {
-        let (_, duration) = self.scan_count(scans);
-        Traversal::new(spec, &self.town, &self.path, duration, self.seed)
+        Traversal::new(
+            spec,
+            &self.town,
+            &self.path,
+            self.duration(scans),
+            self.seed,
+        )
     }
 
     /// Scan `index` of traversal `tr`.
@@ -252,13 +254,13 @@ pub fn write_traversal(
 }
 
 /// Simulates the dataset of `cfg` into `out` (one folder per traversal,
-/// `world.json`, `map.png`), using up to `threads` threads; `tick` is
-/// called after every scan with the total.
+/// `world.json`, `map.png`), using up to `threads` threads; `tick(done,
+/// total)` is called after every scan.
 pub fn simulate(
     cfg: &SimConfig,
     out: &Path,
     threads: usize,
-    tick: &(dyn Fn(usize) + Sync),
+    tick: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<Vec<PathBuf>> {
     let world = World::generate(cfg.seed, cfg.route_km);
     std::fs::create_dir_all(out).map_err(|e| OxfordError::io(out, e))?;
@@ -283,7 +285,7 @@ pub fn simulate(
                     loop {
                         let i = next.fetch_add(1, Ordering::SeqCst);
                         let Some(tr) = traversals.get(i) else { break };
-                        let tick_one = || tick(done.fetch_add(1, Ordering::SeqCst) + 1);
+                        let tick_one = || tick(done.fetch_add(1, Ordering::SeqCst) + 1, total);
                         res.push(write_traversal(&world, tr, counts[i], &dirs[i], &tick_one));
                     }
                     res
@@ -296,7 +298,6 @@ pub fn simulate(
             .collect()
     });
     results.into_iter().collect::<Result<Vec<()>>>()?;
-    let _ = total;
     let mut objects = std::collections::BTreeMap::new();
     for p in &world.town.statics {
         *objects
@@ -337,19 +338,6 @@ pub fn simulate(
     std::fs::write(out.join("world.json"), json).map_err(|e| OxfordError::io(out, e))?;
     map::write_map(&world, &traversals, &out.join("map.png"))?;
     Ok(dirs)
-}
-
-/// Total scans `simulate(cfg)` will write (for a progress bar).
-pub fn total_scans(cfg: &SimConfig) -> usize {
-    let world = World::generate(cfg.seed, cfg.route_km);
-    world
-        .traversal_specs(cfg)
-        .into_iter()
-        .map(|s| {
-            let t = world.traversal(s, cfg.scans);
-            world.scans_in(&t, cfg.scans)
-        })
-        .sum()
 }
 
 #[cfg(test)]

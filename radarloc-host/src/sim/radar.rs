@@ -9,7 +9,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use super::geom::{Kind, Primitive, Shape, Vec2};
+use super::geom::{Primitive, Shape, Vec2};
 use super::scene::StaticIndex;
 use crate::oxford::{RadarScan, RowMeta};
 use radarloc_core::ScanGeometry;
@@ -353,8 +353,3 @@ const RANGE_SIDELOBE_MIN: f64 = 3000.0;
 const RANGE_SIDELOBE_DB: f64 = 30.0;
 /// Range sidelobe reach, bins.
 const RANGE_SIDELOBE_BINS: i64 = 150;
-
-/// Whether a primitive is part of the static world (not parked, not moving).
-pub fn is_static(p: &Primitive) -> bool {
-    !matches!(p.kind, Kind::ParkedCar | Kind::Mover)
-}

@@ -3,7 +3,7 @@
 //! should differ.
 
 use super::geom::{Kind, Material, Primitive, Shape, Vec2};
-use super::radar::{is_static, Condition, Radar, Scene};
+use super::radar::{Condition, Radar, Scene};
 use super::scene::StaticIndex;
 use super::{SimConfig, World};
 use crate::frontend::{convert, lut_for};
@@ -127,7 +127,7 @@ fn traversals_share_the_static_world_and_differ_in_what_moves() {
         t.scene
             .primitives()
             .iter()
-            .filter(|p| is_static(p))
+            .filter(|p| p.is_static())
             .copied()
             .collect::<Vec<_>>()
     };

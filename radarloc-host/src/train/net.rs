@@ -113,41 +113,7 @@ impl BurnNet {
     /// The float weights under their documented names (what `pack` and the
     /// float reference take).
     pub fn to_weights(&self) -> Weights {
-        let resnet = matches!(self.cfg.encoder, Encoder::ResNet(_));
-        let mut w = Weights::default();
-        w.config = Some(self.cfg.name.to_string());
-        for (op, p) in self.graph.ops().iter().zip(&self.params.ops) {
-            let t = op_tensors(op, resnet);
-            if let Some((name, shape)) = t.weight {
-                let data = match (&p.conv, &p.linear) {
-                    (Some(c), _) => values(c.val()),
-                    (_, Some(l)) => values(l.val()),
-                    _ => Vec::new(),
-                };
-                w.insert(name, shape, data);
-            }
-            if let (Some((name, shape)), Some(b)) = (t.bias, &p.bias) {
-                w.insert(name, shape, values(b.val()));
-            }
-            if let (Some((bn, c)), Some(m)) = (t.bn, &p.bn) {
-                w.insert(format!("{bn}.weight"), vec![c], values(m.gamma.val()));
-                w.insert(format!("{bn}.bias"), vec![c], values(m.beta.val()));
-                w.insert(
-                    format!("{bn}.running_mean"),
-                    vec![c],
-                    values(m.running_mean.value()),
-                );
-                w.insert(
-                    format!("{bn}.running_var"),
-                    vec![c],
-                    values(m.running_var.value()),
-                );
-            }
-        }
-        let (mean, std) = self.normalization;
-        w.insert(TRANSLATION_MEAN, vec![3], mean.to_vec());
-        w.insert(TRANSLATION_STD, vec![3], std.to_vec());
-        w
+        export(&self.cfg, &self.graph, &self.params, self.normalization)
     }
 
     /// Runs a batch of images `[N, 1, W, W]` in [0, 1] (pixel / 255):
@@ -156,6 +122,49 @@ impl BurnNet {
     pub fn forward(&self, images: Tensor<4>) -> (Tensor<2>, Tensor<2>) {
         forward(&self.graph, &self.params, images)
     }
+}
+
+/// `params` of `cfg`'s `graph` as float weights under their documented names.
+pub fn export(
+    cfg: &ModelConfig,
+    graph: &HostGraph,
+    params: &NetParams,
+    (mean, std): ([f32; 3], [f32; 3]),
+) -> Weights {
+    let resnet = matches!(cfg.encoder, Encoder::ResNet(_));
+    let mut w = Weights::default();
+    w.config = Some(cfg.name.to_string());
+    for (op, p) in graph.ops().iter().zip(&params.ops) {
+        let t = op_tensors(op, resnet);
+        if let Some((name, shape)) = t.weight {
+            let data = match (&p.conv, &p.linear) {
+                (Some(c), _) => values(c.val()),
+                (_, Some(l)) => values(l.val()),
+                _ => Vec::new(),
+            };
+            w.insert(name, shape, data);
+        }
+        if let (Some((name, shape)), Some(b)) = (t.bias, &p.bias) {
+            w.insert(name, shape, values(b.val()));
+        }
+        if let (Some((bn, c)), Some(m)) = (t.bn, &p.bn) {
+            w.insert(format!("{bn}.weight"), vec![c], values(m.gamma.val()));
+            w.insert(format!("{bn}.bias"), vec![c], values(m.beta.val()));
+            w.insert(
+                format!("{bn}.running_mean"),
+                vec![c],
+                values(m.running_mean.value()),
+            );
+            w.insert(
+                format!("{bn}.running_var"),
+                vec![c],
+                values(m.running_var.value()),
+            );
+        }
+    }
+    w.insert(TRANSLATION_MEAN, vec![3], mean.to_vec());
+    w.insert(TRANSLATION_STD, vec![3], std.to_vec());
+    w
 }
 
 /// The forward pass of `params` over `graph`.

@@ -14,9 +14,10 @@ use serde::{Deserialize, Serialize};
 
 use super::data::SequenceData;
 use super::loss::{total_loss, LossWeights};
-use super::net::{forward, BurnNet, NetParams};
+use super::net::{export, forward, BurnNet, NetParams};
 use crate::nn::float_ref::FloatModel;
 use crate::nn::weights::Weights;
+use crate::nn::HostGraph;
 use crate::nn::ModelError;
 use crate::pose::{exp_quaternion, rotation_error_deg, Target};
 
@@ -104,7 +105,7 @@ pub struct StepReport {
 /// A training run.
 pub struct Trainer {
     cfg: TrainConfig,
-    net: BurnNet,
+    graph: Box<HostGraph>,
     module: Option<TrainModule>,
     optim: ModuleOptimizer,
     device: Device,
@@ -138,7 +139,7 @@ impl Trainer {
         w.insert(crate::nn::names::TRANSLATION_MEAN, vec![3], mean.to_vec());
         w.insert(crate::nn::names::TRANSLATION_STD, vec![3], std.to_vec());
         let device = Device::flex().autodiff();
-        let net = BurnNet::from_weights(cfg.model, &w, &device)?;
+        let BurnNet { graph, params, .. } = BurnNet::from_weights(cfg.model, &w, &device)?;
         let state = TrainState {
             preset: cfg.model.name.into(),
             epoch: 0,
@@ -147,20 +148,18 @@ impl Trainer {
             std,
             history: Vec::new(),
         };
-        let mut t = Self {
+        let module = TrainModule {
+            net: params,
+            loss: LossWeights::new(&device),
+        };
+        Ok(Self {
             cfg,
-            net,
-            module: None,
+            graph,
+            module: Some(module),
             optim: AdamConfig::new().init(),
             device,
             state,
-        };
-        let params = std::mem::replace(&mut t.net.params, NetParams { ops: Vec::new() });
-        t.module = Some(TrainModule {
-            net: params,
-            loss: LossWeights::new(&t.device),
-        });
-        Ok(t)
+        })
     }
 
     /// Continues the run checkpointed in `dir`.
@@ -189,7 +188,6 @@ impl Trainer {
             .from_bytes(burn::tensor::Bytes::from_bytes_vec(bytes))
             .map_err(err)?;
         t.module = Some(module);
-        t.net.normalization = (state.mean, state.std);
         t.state = state;
         Ok(t)
     }
@@ -204,13 +202,12 @@ impl Trainer {
         let Some(m) = &self.module else {
             return Weights::default();
         };
-        let net = BurnNet {
-            cfg: self.net.cfg,
-            graph: self.net.graph.clone(),
-            params: m.net.clone(),
-            normalization: (self.state.mean, self.state.std),
-        };
-        net.to_weights()
+        export(
+            &self.cfg.model,
+            &self.graph,
+            &m.net,
+            (self.state.mean, self.state.std),
+        )
     }
 
     /// The training samples: (sequence, first scan) with room for a whole sample.
@@ -251,7 +248,7 @@ impl Trainer {
         let p = Tensor::from_data(TensorData::new(p, [rows, 3]), &self.device);
         let q = Tensor::from_data(TensorData::new(q, [rows, 3]), &self.device);
         let module = self.module.take().ok_or_else(|| err("no module"))?;
-        let (p_hat, q_hat) = forward(&self.net.graph, &module.net, images);
+        let (p_hat, q_hat) = forward(&self.graph, &module.net, images);
         let loss = total_loss(&module.loss, p_hat, q_hat, p, q, n, self.cfg.geometric);
         let value = loss.clone().into_scalar::<f32>();
         let grads = GradientsParams::from_grads(loss.backward(), &module);
