@@ -10,12 +10,14 @@
 //! - [`plots`]: error CDFs and trajectories as PNG.
 //! - [`sim`]: the FMCW radar world simulator (Oxford-layout output).
 //! - `train` (feature `train`): the network in burn, the loss, the training loop.
+//! - [`golden`]: golden vectors (scans, layer checksums, pose bits) for on-target conformance.
 //! - [`localize`]: scans → poses through the no_std core, timed per stage.
 #![warn(missing_docs)]
 
 pub mod cartesian;
 pub mod eval;
 pub mod frontend;
+pub mod golden;
 pub mod localize;
 pub mod nn;
 pub mod oxford;

@@ -36,7 +36,9 @@ use crate::blob::TensorCursor;
 use crate::error::Error;
 use crate::kernels::{self as k, ConvInput, Dims, Window};
 use crate::model::graph::{Op, OpKind, Tag, View};
-use crate::model::{MicroGraph, PaperGraph, MICRO, MICRO_GRAPH, PAPER, PAPER_GRAPH};
+use crate::model::{
+    MicroGraph, PaperGraph, MICRO, MICRO_ARENA, MICRO_GRAPH, PAPER, PAPER_ARENA, PAPER_GRAPH,
+};
 use crate::polar::{
     polar_to_cartesian, AzimuthRow, PolarLut, PolarScan, Progress, StreamingConverter, TurnReport,
 };
@@ -55,14 +57,14 @@ static PAPER_GRAPH_STATIC: PaperGraph = PAPER_GRAPH;
 impl<'b> MicroModel<'b> {
     /// Validates a MICRO blob.
     pub fn micro(blob: &'b [u8]) -> Result<Self, Error> {
-        Model::new(&MICRO, &MICRO_GRAPH_STATIC, blob)
+        Model::with_plan(&MICRO, &MICRO_GRAPH_STATIC, MICRO_ARENA, blob)
     }
 }
 
 impl<'b> PaperModel<'b> {
     /// Validates a PAPER blob.
     pub fn paper(blob: &'b [u8]) -> Result<Self, Error> {
-        Model::new(&PAPER, &PAPER_GRAPH_STATIC, blob)
+        Model::with_plan(&PAPER, &PAPER_GRAPH_STATIC, PAPER_ARENA, blob)
     }
 }
 

@@ -134,13 +134,21 @@ impl<'g, 'b, const O: usize, const B: usize> Model<'g, 'b, O, B> {
     /// [`lower`](crate::model::lower)`(cfg)`), checking integrity, the
     /// configuration, the geometry, every buffer record and every tensor.
     pub fn new(cfg: &ModelConfig, graph: &'g Graph<O, B>, blob: &'b [u8]) -> Result<Self, Error> {
+        Self::with_plan(cfg, graph, graph.plan_arena(), blob)
+    }
+
+    /// [`Self::new`] with `graph`'s arena plan computed beforehand: the
+    /// presets pass their compile-time plans (`MICRO_ARENA`), so no planning
+    /// code, and none of its index arithmetic, runs on the target.
+    pub(crate) fn with_plan(
+        cfg: &ModelConfig,
+        graph: &'g Graph<O, B>,
+        plan: ArenaPlan<B>,
+        blob: &'b [u8],
+    ) -> Result<Self, Error> {
         let blob = Blob::parse(blob)?;
         check_graph(graph)?;
-        let model = Self {
-            graph,
-            plan: graph.plan_arena(),
-            blob,
-        };
+        let model = Self { graph, plan, blob };
         model.check_header(cfg)?;
         model.check_buffers()?;
         model.check_tensors()?;

@@ -49,7 +49,7 @@ impl ConvInput<'_> {
         let plane = (self.h * self.w).max(1);
         self.parts
             .into_iter()
-            .flat_map(move |p| p.chunks_exact(plane))
+            .flat_map(move |p| p.chunks_exact(plane.max(1)))
     }
 }
 
@@ -125,20 +125,25 @@ pub fn convolve_s8(
     if ow == 0 {
         return Ok(());
     }
-    for (co, (out_plane, w_co)) in out
-        .chunks_exact_mut(oh * ow)
-        .zip(filter.chunks_exact(taps.max(1)))
-        .enumerate()
-    {
+    let plane = oh * ow;
+    for co in 0..cout {
+        // Ranges, not a zip of chunk iterators: an outlined `Zip::new`
+        // keeps a division-by-zero panic the optimizer cannot remove.
+        let (Some(out_plane), Some(w_co)) = (
+            out.get_mut(co * plane..(co + 1) * plane),
+            filter.get(co * taps..(co + 1) * taps),
+        ) else {
+            return Err(Error::OperandShape);
+        };
         let b = bias.get(co).ok_or(Error::OperandShape)?;
         let mq = quant.get(co).ok_or(Error::OperandShape)?;
-        for (oy, out_row) in out_plane.chunks_exact_mut(ow).enumerate() {
+        for (oy, out_row) in out_plane.chunks_exact_mut(ow.max(1)).enumerate() {
             for (tile, out_tile) in out_row.chunks_mut(TILE).enumerate() {
                 let ox0 = tile * TILE;
                 let n = out_tile.len();
                 let mut acc = [b; TILE];
-                for (plane, w_ci) in input.planes().zip(w_co.chunks_exact(k * k)) {
-                    for (ky, w_row) in w_ci.chunks_exact(k).enumerate() {
+                for (plane, w_ci) in input.planes().zip(w_co.chunks_exact((k * k).max(1))) {
+                    for (ky, w_row) in w_ci.chunks_exact(k.max(1)).enumerate() {
                         // Input row oy·stride + ky − pad, if inside the image.
                         let iy = oy * stride + ky;
                         if iy < pad || iy - pad >= ih {

@@ -88,8 +88,11 @@ pub fn upsample2x_s8(
             .copied()
             .unwrap_or(0)
     };
-    for (x, y) in input.chunks_exact(ip).zip(out.chunks_exact_mut(op)) {
-        for (oy, out_row) in y.chunks_exact_mut(out_dims.w).enumerate() {
+    for (x, y) in input
+        .chunks_exact(ip.max(1))
+        .zip(out.chunks_exact_mut(op.max(1)))
+    {
+        for (oy, out_row) in y.chunks_exact_mut(out_dims.w.max(1)).enumerate() {
             let row = (oy / 2) * in_dims.w;
             let Some(in_row) = x.get(row..row + in_dims.w) else {
                 return Err(Error::OperandShape);

@@ -31,7 +31,7 @@ fn for_each_output<T>(
     }
     for (o, (y, w)) in out
         .iter_mut()
-        .zip(filter.chunks_exact(input.len()))
+        .zip(filter.chunks_exact(input.len().max(1)))
         .enumerate()
     {
         let b = bias.get(o).ok_or(Error::OperandShape)?;

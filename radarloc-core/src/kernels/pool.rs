@@ -42,10 +42,10 @@ fn pool_s8(
         return Ok(());
     }
     for (plane, out_plane) in input
-        .chunks_exact(in_dims.plane())
-        .zip(out.chunks_exact_mut(out_dims.plane()))
+        .chunks_exact(in_dims.plane().max(1))
+        .zip(out.chunks_exact_mut(out_dims.plane().max(1)))
     {
-        for (oy, out_row) in out_plane.chunks_exact_mut(ow).enumerate() {
+        for (oy, out_row) in out_plane.chunks_exact_mut(ow.max(1)).enumerate() {
             let (y0, y1) = window.span(oy, in_dims.h);
             for (ox, o) in out_row.iter_mut().enumerate() {
                 let (x0, x1) = window.span(ox, iw);
@@ -94,7 +94,7 @@ pub fn global_avgpool_s8(input: &[i8], in_dims: Dims, out: &mut [i8]) -> Result<
     if input.len() != in_dims.elems() || out.len() != in_dims.c || plane == 0 {
         return Err(Error::OperandShape);
     }
-    for (o, channel) in out.iter_mut().zip(input.chunks_exact(plane)) {
+    for (o, channel) in out.iter_mut().zip(input.chunks_exact(plane.max(1))) {
         let sum = channel
             .iter()
             .fold(0i32, |s, &v| s.wrapping_add(i32::from(v)));

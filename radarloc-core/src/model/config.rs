@@ -347,7 +347,7 @@ impl ModelConfig {
         let Some(e) = self.encode() else { return 0 };
         let mut h: u64 = 0xcbf2_9ce4_8422_2325;
         let mut i = 0;
-        while i < e.len {
+        while i < e.len && i < e.bytes.len() {
             h ^= e.bytes[i] as u64;
             h = h.wrapping_mul(0x0000_0100_0000_01b3);
             i += 1;

@@ -151,10 +151,14 @@ impl<'l, 'b> StreamingConverter<'l, 'b> {
         self.report.record(k, &row, &geometry);
         self.emit_ready(k, row.power);
 
-        let (prev, first) = self.rows.split_at_mut(bins);
-        prev.copy_from_slice(row.power);
+        // `rows` is 2·bins long (checked in `new`) and `power` bins long.
+        if let Some(prev) = self.rows.get_mut(..bins) {
+            prev.copy_from_slice(row.power);
+        }
         if k == 0 {
-            first.copy_from_slice(row.power);
+            if let Some(first) = self.rows.get_mut(bins..2 * bins) {
+                first.copy_from_slice(row.power);
+            }
         }
         self.received = k + 1;
         Ok(if self.received == geometry.azimuths {
@@ -224,7 +228,7 @@ impl<'l, 'b> StreamingConverter<'l, 'b> {
             return;
         }
         let bins = usize::from(self.lut.geometry().range_bins);
-        let (prev, first) = self.rows.split_at(bins);
+        let (prev, first) = self.rows.split_at_checked(bins).unwrap_or((&[], &[]));
         let row = |idx: u16| -> Option<&[u8]> {
             if idx == k {
                 Some(current)

@@ -143,6 +143,20 @@ enum Command {
         #[arg(required = true)]
         inputs: Vec<PathBuf>,
     },
+    /// Golden vectors for on-target conformance: the scans cut to the bins the
+    /// model reads (`scans.bin`) and every layer's CRC-32 plus the pose bits
+    /// (`golden.bin`), checked core ≡ integer reference first.
+    Golden {
+        /// Packed model (.rlm, MICRO or PAPER).
+        #[arg(long)]
+        model: PathBuf,
+        /// Scan PNGs or sequence folders.
+        #[arg(long, required = true, num_args = 1..)]
+        scans: Vec<PathBuf>,
+        /// Output folder.
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// Simulate an Oxford-layout dataset: a procedural town, traversals of
     /// its closed route, a Navtech CTS350-X model (deterministic from the seed).
     Simulate {
@@ -318,6 +332,7 @@ fn main() -> ExitCode {
             cmd_run_reference(&model, &scan, dump.as_deref())
         }
         Command::Localize { model, inputs } => cmd_localize(&model, &inputs),
+        Command::Golden { model, scans, out } => cmd_golden(&model, &scans, &out),
         Command::Simulate {
             out,
             seed,
@@ -687,6 +702,28 @@ fn scans_with_sequences(
         }
     }
     Ok(out)
+}
+
+fn cmd_golden(model: &Path, inputs: &[PathBuf], out: &Path) -> AnyResult<()> {
+    let blob = std::fs::read(model).map_err(|e| format!("{}: {e}", model.display()))?;
+    let scans = scan_paths(inputs)?
+        .iter()
+        .map(|p| RadarScan::read_png(p, ScanGeometry::CTS350X))
+        .collect::<Result<Vec<_>, _>>()?;
+    let golden = radarloc_host::golden::make(&blob, &scans)?;
+    golden.write(out)?;
+    println!(
+        "{} scans, {} ops each, rows cut after bin {} of {}: {}/scans.bin ({} bytes), {}/golden.bin (blob CRC {:08x})",
+        golden.scans.len(),
+        golden.scans.first().map_or(0, |s| s.layers.len()),
+        golden.stored_bins,
+        golden.geometry.range_bins,
+        out.display(),
+        golden.scans_bin().len(),
+        out.display(),
+        golden.blob_crc,
+    );
+    Ok(())
 }
 
 fn cmd_localize(model: &Path, inputs: &[PathBuf]) -> AnyResult<()> {

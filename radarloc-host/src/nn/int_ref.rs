@@ -23,6 +23,15 @@ pub enum LayerOutput<'a> {
     F32(&'a [f32]),
 }
 
+impl<'a> From<radarloc_core::LayerOutput<'a>> for LayerOutput<'a> {
+    fn from(out: radarloc_core::LayerOutput<'a>) -> Self {
+        match out {
+            radarloc_core::LayerOutput::Int8(v) => Self::Int8(v),
+            radarloc_core::LayerOutput::F32(v) => Self::F32(v),
+        }
+    }
+}
+
 impl LayerOutput<'_> {
     /// Little-endian bytes (what the checksum covers).
     pub fn to_bytes(&self) -> Vec<u8> {

@@ -1,0 +1,292 @@
+//! Golden vectors for on-target conformance (`radarloc golden`).
+//!
+//! A firmware links the blob, the scans and these vectors from flash, runs
+//! the whole chain (rows pushed one azimuth at a time → Cartesian →
+//! inference → pose) and compares every layer's checksum and the pose bits.
+//! The layer checksums come from the host's **integer reference** (code
+//! independent of the core); the host core must agree with it on every
+//! layer, or no vectors are written.
+//!
+//! # Files
+//!
+//! All integers little-endian.
+//!
+//! `scans.bin`: the scans as the radar delivers them, each row cut after the
+//! last range bin the model's lookup table reads (the firmware pads the rest
+//! with zeros; [`make`] checks that this changes no output bit):
+//!
+//! | bytes | field |
+//! | --- | --- |
+//! | 4 | magic `RLSC` |
+//! | 2 | version (1) |
+//! | 2 | scans `S` |
+//! | 2 | azimuths `A` per scan |
+//! | 2 | range bins `R` of a full row |
+//! | 2 | stored bins `K ≤ R` per row |
+//! | 2 | reserved (0) |
+//! | `S·A·(11 + K)` | rows: i64 timestamp µs, u16 encoder, u8 valid flag, `K` power bytes |
+//!
+//! `golden.bin`:
+//!
+//! | bytes | field |
+//! | --- | --- |
+//! | 4 | magic `RLGV` |
+//! | 2 | version (1) |
+//! | 2 | scans `S` |
+//! | 2 | ops `N` per scan |
+//! | 2 | reserved (0) |
+//! | 4 | CRC-32 of the blob the vectors belong to |
+//! | `S·(4·N + 4·16)` | per scan: `N` layer CRC-32s (int8 bytes, or f32 LE bytes of a last layer), then 16 f32 bit patterns: p_norm (3), log q (3), translation (3), q as w, x, y, z (4), and 3 zero words |
+
+use std::path::{Path, PathBuf};
+
+use radarloc_core::interpreter::{Interpreter, MicroModel, Model, PaperModel};
+use radarloc_core::model::{MICRO, PAPER};
+use radarloc_core::polar::{stream_row_buffer_len, PolarLut, StreamingConverter};
+use radarloc_core::{Pose, ScanGeometry, ROW_META_BYTES};
+
+use crate::frontend::{lut_for, model_input};
+use crate::nn::blob::read_blob;
+use crate::nn::int_ref::IntModel;
+use crate::oxford::RadarScan;
+
+/// Magic of `scans.bin`.
+pub const SCANS_MAGIC: [u8; 4] = *b"RLSC";
+/// Magic of `golden.bin`.
+pub const GOLDEN_MAGIC: [u8; 4] = *b"RLGV";
+/// Version of both files.
+pub const VERSION: u16 = 1;
+/// f32 words of pose per scan.
+pub const POSE_WORDS: usize = 16;
+
+/// Why no vectors were written.
+#[derive(Debug, thiserror::Error)]
+pub enum GoldenError {
+    /// The core rejected the blob or a scan.
+    #[error("core: {0}")]
+    Core(#[from] radarloc_core::Error),
+    /// The host reader or integer reference failed.
+    #[error("host model: {0}")]
+    Model(#[from] crate::nn::ModelError),
+    /// Only the presets with compile-time graphs run on a target.
+    #[error("golden vectors are for MICRO or PAPER blobs, not {0}")]
+    Preset(String),
+    /// The core and the integer reference differ: a bug, not a tolerance.
+    #[error("scan {scan}: core and integer reference differ at op {op}")]
+    Diverged {
+        /// Scan index.
+        scan: usize,
+        /// First diverging op.
+        op: usize,
+    },
+    /// Cutting the rows changed the network input.
+    #[error("scan {scan}: cutting rows after bin {bins} changes the input image")]
+    Cut {
+        /// Scan index.
+        scan: usize,
+        /// Stored bins.
+        bins: usize,
+    },
+    /// The rows did not complete a turn.
+    #[error("scan {0}: the rows do not complete a turn")]
+    Incomplete(usize),
+    /// Reading or writing a file.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The error.
+        source: std::io::Error,
+    },
+}
+
+/// One scan's expected outputs.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GoldenScan {
+    /// CRC-32 of every op's output, in graph order.
+    pub layers: Vec<u32>,
+    /// The pose as the core computes it.
+    pub pose: Pose,
+}
+
+impl GoldenScan {
+    /// The 16 pose words of `golden.bin`.
+    pub fn pose_bits(&self) -> [u32; POSE_WORDS] {
+        let p = &self.pose;
+        let mut w = [0u32; POSE_WORDS];
+        let values = p
+            .p_norm
+            .iter()
+            .chain(&p.log_q)
+            .chain(p.translation.iter())
+            .chain(&p.q);
+        for (slot, v) in w.iter_mut().zip(values) {
+            *slot = v.to_bits();
+        }
+        w
+    }
+}
+
+/// Vectors for a set of scans.
+#[derive(Clone, Debug)]
+pub struct Golden {
+    /// CRC-32 of the blob.
+    pub blob_crc: u32,
+    /// Geometry of the scans.
+    pub geometry: ScanGeometry,
+    /// Range bins stored per row.
+    pub stored_bins: usize,
+    /// The rows, cut after `stored_bins`, scan after scan.
+    pub rows: Vec<u8>,
+    /// Expected outputs per scan.
+    pub scans: Vec<GoldenScan>,
+}
+
+/// Range bins a grid's table can read: the half-diagonal of the grid, plus
+/// one bin for the bilinear neighbour and one of margin.
+pub fn bins_read(geometry: &ScanGeometry, grid: &radarloc_core::CartesianGrid) -> usize {
+    let half_diagonal = f64::from(grid.width) * grid.resolution_m * std::f64::consts::SQRT_2 / 2.0;
+    let bins = (half_diagonal / geometry.range_resolution_m).ceil() as usize + 2;
+    bins.min(usize::from(geometry.range_bins))
+}
+
+/// `scan` with every row's power cut after `bins` and zero-filled again.
+fn cut(scan: &RadarScan, bins: usize) -> Result<RadarScan, radarloc_core::Error> {
+    let mut raw = scan.raw().to_vec();
+    let row = scan.geometry().row_bytes();
+    for r in raw.chunks_exact_mut(row) {
+        if let Some(tail) = r.get_mut(ROW_META_BYTES + bins..) {
+            tail.fill(0);
+        }
+    }
+    RadarScan::from_raw(raw, *scan.geometry())
+}
+
+/// Pushes `scan` row by row through the core, CRC-ing every op's output.
+fn core_vectors<const O: usize, const B: usize>(
+    model: Model<'_, '_, O, B>,
+    lut: PolarLut<'_>,
+    scan: &RadarScan,
+    index: usize,
+) -> Result<GoldenScan, GoldenError> {
+    let mut arena = vec![0i8; model.arena_bytes()];
+    let mut net = Interpreter::new(model, &mut arena)?;
+    let mut rows = vec![0u8; stream_row_buffer_len(lut.geometry())];
+    let mut image = vec![0u8; lut.grid().pixels()];
+    let mut conv = StreamingConverter::new(lut, true, &mut rows, &mut image)?;
+    let mut layers = Vec::new();
+    let mut pose = None;
+    for row in scan.rows() {
+        pose = net.push_row_with(&mut conv, row, |_, _, out| {
+            layers.push(crate::nn::int_ref::LayerOutput::from(out).checksum());
+        })?;
+    }
+    let pose = pose.ok_or(GoldenError::Incomplete(index))?;
+    Ok(GoldenScan { layers, pose })
+}
+
+/// Vectors for `scans` under `blob`: the core (rows pushed one at a time)
+/// must equal the integer reference on every layer, and the cut rows must
+/// give the same input image as the full ones.
+pub fn make(blob: &[u8], scans: &[RadarScan]) -> Result<Golden, GoldenError> {
+    let quant = read_blob(blob)?;
+    let cfg = quant.cfg;
+    let reference = IntModel::new(quant);
+    let geometry = scans
+        .first()
+        .map_or(ScanGeometry::CTS350X, |s| *s.geometry());
+    let lut = lut_for(geometry, cfg.input)?;
+    let stored_bins = bins_read(&geometry, &cfg.input);
+    let mut golden = Golden {
+        blob_crc: crc32fast::hash(blob),
+        geometry,
+        stored_bins,
+        rows: Vec::new(),
+        scans: Vec::new(),
+    };
+    for (index, full) in scans.iter().enumerate() {
+        let scan = cut(full, stored_bins)?;
+        let image = model_input(&cfg, &scan)?;
+        if image != model_input(&cfg, full)? {
+            return Err(GoldenError::Cut {
+                scan: index,
+                bins: stored_bins,
+            });
+        }
+        let expected = if cfg == MICRO {
+            core_vectors(MicroModel::micro(blob)?, lut, &scan, index)?
+        } else if cfg == PAPER {
+            core_vectors(PaperModel::paper(blob)?, lut, &scan, index)?
+        } else {
+            return Err(GoldenError::Preset(cfg.name.into()));
+        };
+        let mut reference_layers = Vec::new();
+        reference.forward_with(&image, &mut |_, _, out| {
+            reference_layers.push(out.checksum());
+        })?;
+        if let Some(op) = (0..expected.layers.len().max(reference_layers.len()))
+            .find(|&k| expected.layers.get(k) != reference_layers.get(k))
+        {
+            return Err(GoldenError::Diverged { scan: index, op });
+        }
+        let row = geometry.row_bytes();
+        for r in scan.raw().chunks_exact(row) {
+            golden
+                .rows
+                .extend_from_slice(&r[..ROW_META_BYTES + stored_bins]);
+        }
+        golden.scans.push(expected);
+    }
+    Ok(golden)
+}
+
+impl Golden {
+    /// The bytes of `scans.bin`.
+    pub fn scans_bin(&self) -> Vec<u8> {
+        let mut b = Vec::with_capacity(16 + self.rows.len());
+        b.extend_from_slice(&SCANS_MAGIC);
+        for v in [
+            VERSION,
+            self.scans.len() as u16,
+            self.geometry.azimuths,
+            self.geometry.range_bins,
+            self.stored_bins as u16,
+            0,
+        ] {
+            b.extend_from_slice(&v.to_le_bytes());
+        }
+        b.extend_from_slice(&self.rows);
+        b
+    }
+
+    /// The bytes of `golden.bin`.
+    pub fn golden_bin(&self) -> Vec<u8> {
+        let ops = self.scans.first().map_or(0, |s| s.layers.len());
+        let mut b = Vec::new();
+        b.extend_from_slice(&GOLDEN_MAGIC);
+        for v in [VERSION, self.scans.len() as u16, ops as u16, 0] {
+            b.extend_from_slice(&v.to_le_bytes());
+        }
+        b.extend_from_slice(&self.blob_crc.to_le_bytes());
+        for s in &self.scans {
+            for w in s.layers.iter().copied().chain(s.pose_bits()) {
+                b.extend_from_slice(&w.to_le_bytes());
+            }
+        }
+        b
+    }
+
+    /// Writes `scans.bin` and `golden.bin` into `dir`.
+    pub fn write(&self, dir: &Path) -> Result<(), GoldenError> {
+        let io = |path: PathBuf| move |source| GoldenError::Io { path, source };
+        std::fs::create_dir_all(dir).map_err(io(dir.into()))?;
+        for (name, bytes) in [
+            ("scans.bin", self.scans_bin()),
+            ("golden.bin", self.golden_bin()),
+        ] {
+            let path = dir.join(name);
+            std::fs::write(&path, bytes).map_err(io(path.clone()))?;
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,21 @@
+#!/usr/bin/env bash
+# Lists every call into the panic machinery left in the optimized MICRO
+# firmware (tests/firmware/examples/no_panic.rs), each with its inlined
+# source chain. Empty output (and a linking no_panic build) means none.
+set -euo pipefail
+cd "$(dirname "$0")/../tests/firmware"
+cargo build --release --example no_panic --features find-panics -q
+elf=target/thumbv7em-none-eabihf/release/examples/no_panic
+bin="$(rustc --print sysroot)/lib/rustlib/x86_64-unknown-linux-gnu/bin"
+"$bin/llvm-objdump" -d --demangle "$elf" |
+  awk '/^[0-9a-f]+ <.*>:$/ { fn = $0; next }
+       /\tbl\t/ {
+         target = $0; sub(/.*</, "", target); sub(/>.*/, "", target)
+         if (target ~ /^core::(panicking|slice::.*_fail|option::unwrap_failed|result::unwrap_failed|option::expect_failed)/ && fn !~ /<core::/) {
+           sub(":", "", $1); print $1
+         }
+       }' |
+  while read -r addr; do
+    echo "== call at 0x$addr"
+    addr2line -e "$elf" -f -i -C "0x$addr" | paste - - | grep -v '/rustc/' | awk '{ print "   " $NF "  " $1 }'
+  done

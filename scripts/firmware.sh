@@ -1,0 +1,75 @@
+#!/usr/bin/env bash
+# On-target conformance and cost of the MICRO chain on emulated Cortex-M
+# (tests/firmware). Needs qemu-system-arm and the thumbv7em target.
+#
+#   1. No panic path: examples/no_panic links only if the optimizer removed
+#      every panic from blob validation, front end, inference and pose.
+#   2. Conformance: examples/conformance on QEMU mps2-an386 (Cortex-M4F) and
+#      mps2-an500 (Cortex-M7): every layer's CRC and the pose bits must equal
+#      fixtures/golden (written by `radarloc golden`).
+#   3. A mutated build (one expected CRC flipped) must fail and name op 37.
+#   4. The cost table: instructions per stage (-icount shift=7), flash/RAM
+#      from llvm-size, stack high-water mark by painting.
+set -euo pipefail
+cd "$(dirname "$0")/../tests/firmware"
+
+rustup target add thumbv7em-none-eabihf >/dev/null
+rustup component add llvm-tools >/dev/null
+tools="$(rustc --print sysroot)/lib/rustlib/$(rustc -vV | sed -n 's/^host: //p')/bin"
+elf=target/thumbv7em-none-eabihf/release/examples
+
+run_on() { # cpu machine elf
+  qemu-system-arm -cpu "$1" -machine "$2" -nographic -monitor none -serial none \
+    -semihosting-config enable=on,target=native -icount shift=7,align=off,sleep=off \
+    -kernel "$3"
+}
+
+echo "== no panic path in the inference call"
+cargo build --release --example no_panic
+echo "no_panic links: no panic is reachable"
+
+cargo build --release --example conformance
+for board in "cortex-m4 mps2-an386" "cortex-m7 mps2-an500"; do
+  set -- $board
+  echo "== conformance on $2 ($1)"
+  run_on "$1" "$2" "$elf/conformance" | tee "target/conformance-$2.log"
+  grep -q '^PASS$' "target/conformance-$2.log"
+  grep -q '^cost data-independent=yes$' "target/conformance-$2.log"
+done
+
+echo "== a one-bit mismatch is caught and named"
+CARGO_TARGET_DIR=target/mutate cargo build --release --example conformance --features mutate
+if run_on cortex-m4 mps2-an386 target/mutate/thumbv7em-none-eabihf/release/examples/conformance >target/mutate.log; then
+  echo "the mutated build passed"; exit 1
+fi
+grep 'first diverging layer is op 37' target/mutate.log
+
+section() { # elf name → bytes
+  "$tools/llvm-size" -A "$1" | awk -v s="$2" '$1 == s { print $2 }'
+}
+stage() { # log name → instructions of scan 0
+  sed -n "s/^cost scan=0 .*\b$2=\([0-9]*\).*/\1/p" "$1" | head -1
+}
+ms() { # instructions MHz → milliseconds at one instruction per cycle
+  awk -v n="$1" -v f="$2" 'BEGIN { printf "%.1f", n / (f * 1000) }'
+}
+m4=target/conformance-mps2-an386.log
+m7=target/conformance-mps2-an500.log
+echo
+echo "## MICRO on emulated Cortex-M (one scan; identical for every fixture scan)"
+echo
+echo "| stage | instructions (M4F, an386) | instructions (M7, an500) | ms at 168 MHz | ms at 480 MHz |"
+echo "| --- | ---: | ---: | ---: | ---: |"
+for s in conversion attention encoder head total; do
+  a=$(stage $m4 $s); b=$(stage $m7 $s)
+  echo "| $s | $a | $b | $(ms "$a" 168) | $(ms "$b" 480) |"
+done
+total=$(stage $m4 total)
+echo "| budget (4 Hz radar) | | | 250.0 ($(awk -v n="$total" 'BEGIN { printf "%.2f", n / 168e3 / 250 }')× over) | 250.0 ($(awk -v n="$total" 'BEGIN { printf "%.2f", n / 480e3 / 250 }')× over) |"
+echo
+p=$elf/no_panic
+c=$elf/conformance
+echo "| program | flash: .text | flash: .rodata | RAM: .data | RAM: .bss | stack high-water |"
+echo "| --- | ---: | ---: | ---: | ---: | ---: |"
+echo "| integration (examples/no_panic: blob, LUT, buffers) | $(section $p .text) | $(section $p .rodata) | $(section $p .data) | $(section $p .bss) | – |"
+echo "| conformance (+ 4 scans, vectors, semihosting) | $(section $c .text) | $(section $c .rodata) | $(section $c .data) | $(section $c .bss) | $(sed -n 's/^stack high-water=\([0-9]*\) bytes/\1/p' $m4) |"

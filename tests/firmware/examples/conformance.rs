@@ -1,0 +1,286 @@
+//! On-target conformance and cost of the MICRO chain.
+//!
+//! 1. Conformance: every fixture scan's rows are pushed one azimuth at a
+//!    time through `Interpreter::push_row_with` (polar → Cartesian →
+//!    inference → pose); every op's output CRC-32 and the pose bits must
+//!    equal the host's golden vectors. A mismatch names the first diverging
+//!    layer.
+//! 2. Cost: the same chain again, timed per stage with the CMSDK timer
+//!    (conversion, attention, encoder, head), and the stack high-water mark.
+//!
+//! Exit status (semihosting) 0 on pass. Run by `scripts/firmware.sh`.
+#![no_std]
+#![no_main]
+
+use core::ptr::addr_of_mut;
+
+use cortex_m_rt::entry;
+use cortex_m_semihosting::{debug, hprintln};
+use radarloc_core::blob::crc32;
+use radarloc_core::interpreter::{Interpreter, MicroModel};
+use radarloc_core::model::{Stage, MICRO_ARENA_BYTES};
+use radarloc_core::polar::{builtin, stream_row_buffer_len, Progress, StreamingConverter};
+use radarloc_core::{LayerOutput, Pose, ScanGeometry};
+use radarloc_firmware::timer::{instructions, Timer};
+use radarloc_firmware::vectors::{Golden, Scans, ROW_META};
+use radarloc_firmware::{stack, BLOB, GOLDEN, SCANS};
+
+const GEOMETRY: ScanGeometry = ScanGeometry::CTS350X;
+const ROW_BYTES: usize = GEOMETRY.row_bytes();
+const PIXELS: usize = 64 * 64;
+const MAX_SCANS: usize = 8;
+
+static mut ARENA: [i8; MICRO_ARENA_BYTES] = [0; MICRO_ARENA_BYTES];
+static mut ROWS: [u8; stream_row_buffer_len(&GEOMETRY)] = [0; stream_row_buffer_len(&GEOMETRY)];
+static mut IMAGE: [u8; PIXELS] = [0; PIXELS];
+/// The row as the radar's DMA would leave it: meta, power, zeros past the cut.
+static mut ROW: [u8; ROW_BYTES] = [0; ROW_BYTES];
+
+#[panic_handler]
+fn panic(info: &core::panic::PanicInfo<'_>) -> ! {
+    hprintln!("FAIL panic: {}", info);
+    debug::exit(debug::EXIT_FAILURE);
+    loop {}
+}
+
+fn fail(what: core::fmt::Arguments<'_>) -> ! {
+    hprintln!("FAIL {}", what);
+    debug::exit(debug::EXIT_FAILURE);
+    loop {}
+}
+
+/// CRC-32 of one op's output: int8 bytes, or the f32s little-endian.
+fn checksum(out: LayerOutput<'_>) -> u32 {
+    match out {
+        LayerOutput::Int8(v) => crc32(bytemuck_i8(v)),
+        LayerOutput::F32(v) => {
+            let mut c = Crc::new();
+            for x in v {
+                c.update(&x.to_le_bytes());
+            }
+            c.finish()
+        }
+    }
+}
+
+fn bytemuck_i8(v: &[i8]) -> &[u8] {
+    // SAFETY: i8 and u8 have the same size and alignment, every bit pattern valid.
+    unsafe { core::slice::from_raw_parts(v.as_ptr().cast(), v.len()) }
+}
+
+/// Incremental CRC-32 over pieces (same polynomial as `radarloc_core::blob::crc32`).
+struct Crc(u32);
+
+impl Crc {
+    const fn new() -> Self {
+        Self(0xFFFF_FFFF)
+    }
+    fn update(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            let mut c = self.0 ^ u32::from(b);
+            for _ in 0..8 {
+                c = if c & 1 != 0 {
+                    0xEDB8_8320 ^ (c >> 1)
+                } else {
+                    c >> 1
+                };
+            }
+            self.0 = c;
+        }
+    }
+    const fn finish(&self) -> u32 {
+        !self.0
+    }
+}
+
+/// With `--features mutate`, op 37's expected checksum is flipped in one
+/// bit: the run must then fail and name op 37 (scripts/firmware.sh checks).
+const fn mutation(op: usize) -> u32 {
+    if cfg!(feature = "mutate") && op == 37 {
+        1
+    } else {
+        0
+    }
+}
+
+fn pose_words(p: &Pose) -> [u32; 13] {
+    let mut w = [0u32; 13];
+    let values = p
+        .p_norm
+        .iter()
+        .chain(&p.log_q)
+        .chain(p.translation.iter())
+        .chain(&p.q);
+    for (slot, v) in w.iter_mut().zip(values) {
+        *slot = v.to_bits();
+    }
+    w
+}
+
+/// Copies row `k` of scan `s` into the row buffer (the bins past the cut stay 0).
+fn load_row(scans: &Scans, row: &mut [u8; ROW_BYTES], s: usize, k: usize) {
+    let Some(cut) = scans.row(s, k) else {
+        fail(format_args!("scan {s} row {k} missing"))
+    };
+    row[..cut.len()].copy_from_slice(cut);
+}
+
+#[entry]
+fn main() -> ! {
+    stack::paint();
+    let timer = Timer::start();
+    let scans = Scans::parse(SCANS).unwrap_or_else(|e| fail(format_args!("scans.bin: {e:?}")));
+    let golden = Golden::parse(GOLDEN).unwrap_or_else(|e| fail(format_args!("golden.bin: {e:?}")));
+    if golden.blob_crc != crc32(BLOB) {
+        fail(format_args!(
+            "golden.bin was made for blob {:08x}, linked {:08x}",
+            golden.blob_crc,
+            crc32(BLOB)
+        ));
+    }
+    if scans.count != golden.count
+        || scans.azimuths != usize::from(GEOMETRY.azimuths)
+        || ROW_META + scans.stored_bins > ROW_BYTES
+    {
+        fail(format_args!(
+            "scans.bin does not match golden.bin or the geometry"
+        ));
+    }
+    // SAFETY: main runs once and no interrupt handler touches these buffers,
+    // so each is borrowed mutably exactly once.
+    let (arena, rows, image, row) = unsafe {
+        (
+            &mut *addr_of_mut!(ARENA),
+            &mut *addr_of_mut!(ROWS),
+            &mut *addr_of_mut!(IMAGE),
+            &mut *addr_of_mut!(ROW),
+        )
+    };
+    let model = MicroModel::micro(BLOB).unwrap_or_else(|e| fail(format_args!("blob: {e:?}")));
+    let graph = model.graph();
+    let ops = graph.op_count();
+    if ops != golden.ops {
+        fail(format_args!(
+            "graph has {ops} ops, golden.bin {}",
+            golden.ops
+        ));
+    }
+    let mut net =
+        Interpreter::new(model, arena).unwrap_or_else(|e| fail(format_args!("arena: {e:?}")));
+    let mut conv = StreamingConverter::new(builtin::GRID_64_1_5, true, rows, image)
+        .unwrap_or_else(|e| fail(format_args!("converter: {e:?}")));
+    hprintln!(
+        "radarloc firmware conformance: {} scans, {} ops, blob {:08x}, arena {} B",
+        scans.count,
+        ops,
+        golden.blob_crc,
+        MICRO_ARENA_BYTES
+    );
+
+    // 1. Conformance through the push API.
+    for s in 0..scans.count {
+        conv.reset();
+        let mut diverged: Option<(usize, u32, u32)> = None;
+        let mut pose = None;
+        for k in 0..scans.azimuths {
+            load_row(&scans, row, s, k);
+            let azimuth = radarloc_core::polar::AzimuthRow::parse(row, &GEOMETRY)
+                .unwrap_or_else(|e| fail(format_args!("scan {s} row {k}: {e:?}")));
+            let result = net.push_row_with(&mut conv, azimuth, |i, _, out| {
+                let got = checksum(out);
+                let want = golden.layer(s, i).map_or(!got, |w| w ^ mutation(i));
+                if got != want && diverged.is_none() {
+                    diverged = Some((i, got, want));
+                }
+            });
+            match result {
+                Ok(Some(p)) => pose = Some(p),
+                Ok(None) => {}
+                Err(e) => fail(format_args!("scan {s} row {k}: {e:?}")),
+            }
+        }
+        if let Some((i, got, want)) = diverged {
+            let tag = graph.ops().get(i).map(|o| o.tag);
+            fail(format_args!(
+                "scan {s}: first diverging layer is op {i} {tag:?}: CRC {got:08x}, host {want:08x}"
+            ));
+        }
+        let Some(pose) = pose else {
+            fail(format_args!("scan {s}: no pose"))
+        };
+        for (w, got) in pose_words(&pose).into_iter().enumerate() {
+            let want = golden.pose_word(s, w).unwrap_or(!got);
+            if got != want {
+                fail(format_args!(
+                    "scan {s}: pose word {w} is {got:08x}, host {want:08x}"
+                ));
+            }
+        }
+        hprintln!(
+            "scan {}: {} layers and the pose bit-identical (p = {:?})",
+            s,
+            ops,
+            pose.translation.as_slice()
+        );
+    }
+
+    // 2. Cost per stage: conversion (rows pushed, then u8 → int8 input), attention, encoder, head.
+    // Nothing prints during this pass, so the stack's high-water mark is the
+    // chain's (plus this frame), not the semihosting formatter's.
+    stack::paint();
+    let mut costs = [[0u64; 4]; MAX_SCANS];
+    if scans.count > MAX_SCANS {
+        fail(format_args!("at most {MAX_SCANS} scans"));
+    }
+    for (s, cost) in costs.iter_mut().enumerate().take(scans.count) {
+        conv.reset();
+        // Each interval is converted on its own: its count is then exact (the
+        // timer's quantization is under half an instruction per interval).
+        let mut stage_instructions = [0u64; 4];
+        for k in 0..scans.azimuths {
+            load_row(&scans, row, s, k);
+            let t0 = timer.now();
+            let progress = conv.push_raw(row);
+            stage_instructions[0] += instructions(u64::from(Timer::ticks(t0, timer.now())));
+            match progress {
+                Ok(Progress::Complete) | Ok(Progress::Pending { .. }) => {}
+                Err(e) => fail(format_args!("scan {s} row {k}: {e:?}")),
+            }
+        }
+        let mut last = timer.now();
+        let result = net.run_image_with(conv.image(), |i, _, _| {
+            let now = timer.now();
+            let slot = match graph.ops().get(i).map(|o| o.tag.stage()) {
+                Some(Stage::Input) | None => 0,
+                Some(Stage::Attention) => 1,
+                Some(Stage::Encoder) => 2,
+                Some(Stage::Head) => 3,
+            };
+            stage_instructions[slot] += instructions(u64::from(Timer::ticks(last, now)));
+            last = timer.now();
+        });
+        if let Err(e) = result {
+            fail(format_args!("scan {s}: {e:?}"));
+        }
+        *cost = stage_instructions;
+    }
+    let stack_bytes = stack::high_water();
+    let costs = &costs[..scans.count];
+    for (s, n) in costs.iter().enumerate() {
+        hprintln!(
+            "cost scan={} conversion={} attention={} encoder={} head={} total={}",
+            s,
+            n[0],
+            n[1],
+            n[2],
+            n[3],
+            n.iter().sum::<u64>()
+        );
+    }
+    let same = costs.iter().all(|c| *c == costs[0]);
+    hprintln!("cost data-independent={}", if same { "yes" } else { "no" });
+    hprintln!("stack high-water={} bytes", stack_bytes);
+    hprintln!("PASS");
+    debug::exit(debug::EXIT_SUCCESS);
+    loop {}
+}

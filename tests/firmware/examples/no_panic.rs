@@ -1,0 +1,99 @@
+//! The product-shaped MICRO firmware: blob in flash, static buffers, rows
+//! pushed as a radar's DMA delivers them, the pose written out. Two jobs:
+//!
+//! - **No panic path.** The panic handler calls a function that does not
+//!   exist. An optimized build links only if the optimizer removed every
+//!   panic (bounds checks, unwraps, arithmetic checks) from the whole chain:
+//!   blob validation, the streaming front end, inference and the pose. The
+//!   blob and the rows come through `black_box`, so nothing is const-folded.
+//! - **Footprint.** `llvm-size` of this program is the flash and RAM an
+//!   integration costs (scripts/firmware.sh reports it).
+#![no_std]
+#![no_main]
+
+use core::hint::black_box;
+use core::ptr::{addr_of_mut, write_volatile};
+
+use cortex_m_rt::entry;
+use radarloc_core::interpreter::{Interpreter, MicroModel};
+use radarloc_core::model::MICRO_ARENA_BYTES;
+use radarloc_core::polar::{builtin, stream_row_buffer_len, AzimuthRow, StreamingConverter};
+use radarloc_core::ScanGeometry;
+use radarloc_firmware::BLOB;
+
+const GEOMETRY: ScanGeometry = ScanGeometry::CTS350X;
+const ROW_BYTES: usize = GEOMETRY.row_bytes();
+
+static mut ARENA: [i8; MICRO_ARENA_BYTES] = [0; MICRO_ARENA_BYTES];
+static mut ROWS: [u8; stream_row_buffer_len(&GEOMETRY)] = [0; stream_row_buffer_len(&GEOMETRY)];
+static mut IMAGE: [u8; 64 * 64] = [0; 64 * 64];
+/// Filled by the radar interface's DMA in a real integration.
+static mut DMA_ROW: [u8; ROW_BYTES] = [0; ROW_BYTES];
+/// The latest pose (p, then q as w, x, y, z), for the rest of the ECU.
+static mut POSE_OUT: [f32; 7] = [0.0; 7];
+/// The latest error code (0: none).
+static mut ERROR_OUT: u32 = 0;
+
+#[cfg(not(feature = "find-panics"))]
+#[panic_handler]
+fn panic(_: &core::panic::PanicInfo<'_>) -> ! {
+    extern "C" {
+        /// Deliberately undefined: referencing it fails the link.
+        fn radarloc_panic_is_reachable() -> !;
+    }
+    // SAFETY: never runs; the build fails at link time if this is reachable.
+    unsafe { radarloc_panic_is_reachable() }
+}
+
+/// With `--features find-panics` the program links with a real handler, so
+/// `scripts/find-panics.sh` can list the call sites that reach it.
+#[cfg(feature = "find-panics")]
+#[panic_handler]
+fn panic(_: &core::panic::PanicInfo<'_>) -> ! {
+    loop {}
+}
+
+fn report(code: u32) {
+    // SAFETY: single-threaded program; the ECU reads it between turns.
+    unsafe { write_volatile(addr_of_mut!(ERROR_OUT), code) };
+}
+
+#[entry]
+fn main() -> ! {
+    // SAFETY: main runs once and no interrupt handler touches these
+    // buffers, so each is borrowed mutably exactly once.
+    let (arena, rows, image) = unsafe {
+        (
+            &mut *addr_of_mut!(ARENA),
+            &mut *addr_of_mut!(ROWS),
+            &mut *addr_of_mut!(IMAGE),
+        )
+    };
+    let Ok(model) = MicroModel::micro(black_box(BLOB)) else {
+        report(1);
+        loop {}
+    };
+    let Ok(mut net) = Interpreter::new(model, arena) else {
+        report(2);
+        loop {}
+    };
+    let Ok(mut conv) = StreamingConverter::new(builtin::GRID_64_1_5, true, rows, image) else {
+        report(3);
+        loop {}
+    };
+    loop {
+        // SAFETY: the DMA buffer is only read here, between transfers.
+        let raw: &[u8] = black_box(unsafe { &*addr_of_mut!(DMA_ROW) });
+        let pushed = AzimuthRow::parse(raw, &GEOMETRY).and_then(|row| net.push_row(&mut conv, row));
+        match pushed {
+            Ok(Some(pose)) => {
+                let [x, y, z] = [pose.translation.x, pose.translation.y, pose.translation.z];
+                let [w, qx, qy, qz] = pose.q;
+                // SAFETY: single-threaded program; see `report`.
+                unsafe { write_volatile(addr_of_mut!(POSE_OUT), [x, y, z, w, qx, qy, qz]) };
+            }
+            Ok(None) => {}
+            Err(_) => report(4),
+        }
+    }
+}

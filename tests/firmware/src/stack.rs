@@ -1,0 +1,44 @@
+//! Stack high-water mark by painting: fill the free stack with a pattern,
+//! run, then find the deepest word that changed.
+
+use core::ptr::{addr_of, read_volatile, write_volatile};
+
+const PAINT: u32 = 0x5AFE_C0DE;
+/// Bytes below the painter's own stack pointer left unpainted.
+const MARGIN: usize = 64;
+
+extern "C" {
+    // cortex-m-rt: the end of .bss/.uninit (the stack's floor) and its top.
+    static __sheap: u32;
+    static _stack_start: u32;
+}
+
+fn floor() -> usize {
+    addr_of!(__sheap) as usize
+}
+
+fn top() -> usize {
+    addr_of!(_stack_start) as usize
+}
+
+/// Paints the stack from its floor up to just below the current stack pointer.
+#[inline(never)]
+pub fn paint() {
+    let sp = cortex_m::register::msp::read() as usize;
+    let mut p = floor();
+    while p + MARGIN < sp {
+        // SAFETY: [floor, sp − MARGIN) is free stack: nothing lives there yet.
+        unsafe { write_volatile(p as *mut u32, PAINT) };
+        p += 4;
+    }
+}
+
+/// Bytes of stack used since [`paint`]: top minus the lowest changed word.
+pub fn high_water() -> usize {
+    let mut p = floor();
+    // SAFETY: reads of RAM between the stack floor and top.
+    while p < top() && unsafe { read_volatile(p as *const u32) } == PAINT {
+        p += 4;
+    }
+    top() - p
+}
