@@ -3,9 +3,12 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-# The core must build for the Cortex-M4F/M7 target.
-rustup target add thumbv7em-none-eabihf >/dev/null
-cargo build -p radarloc-core --release --target thumbv7em-none-eabihf
+# The core builds for Cortex-M4F/M7, Armv8-M Mainline (Cortex-M33/M55
+# class) and RISC-V (RV32IMAC).
+for target in thumbv7em-none-eabihf thumbv8m.main-none-eabihf riscv32imac-unknown-none-elf; do
+  rustup target add "$target" >/dev/null
+  cargo build -p radarloc-core --release --target "$target"
+done
 
 # Host unit tests, doc tests and the cross-crate suites (the test profile is
 # optimized, with overflow checks on).
@@ -15,3 +18,14 @@ cargo test --workspace
 # conformance test (burn ≡ the float reference), and a smoke run whose loss
 # falls and which resumes exactly from its checkpoint.
 cargo test -p radarloc-host --features train --lib train
+
+# The C API: header current (cbindgen), static library, a C program built
+# with gcc against both.
+bash scripts/capi.sh
+
+# On-target conformance on emulated Cortex-M4F and Cortex-M7 (QEMU), the
+# no-panic link check, a mutated build that must fail, and the cost table.
+if ! command -v qemu-system-arm >/dev/null; then
+  apt-get update -qq && apt-get install -y --no-install-recommends qemu-system-arm
+fi
+bash scripts/firmware.sh

@@ -11,6 +11,7 @@
 //! - [`kernels`]: the int8 kernels (CMSIS-NN / TFLite Micro naming).
 //! - [`interpreter`]: a validated model running in a static arena.
 //! - [`pose`]: the output pose and the exponential map.
+//! - `capi` (feature `capi`): the C API for ECU firmware (`radarloc-capi` builds it as a static library).
 #![no_std]
 #![deny(unsafe_code)]
 #![warn(missing_docs)]
@@ -26,6 +27,8 @@
 )]
 
 pub mod blob;
+#[cfg(feature = "capi")]
+pub mod capi;
 pub mod error;
 pub mod geometry;
 pub mod interpreter;

@@ -40,13 +40,13 @@ static mut ROW: [u8; ROW_BYTES] = [0; ROW_BYTES];
 fn panic(info: &core::panic::PanicInfo<'_>) -> ! {
     hprintln!("FAIL panic: {}", info);
     debug::exit(debug::EXIT_FAILURE);
-    loop {}
+    radarloc_firmware::halt()
 }
 
 fn fail(what: core::fmt::Arguments<'_>) -> ! {
     hprintln!("FAIL {}", what);
     debug::exit(debug::EXIT_FAILURE);
-    loop {}
+    radarloc_firmware::halt()
 }
 
 /// CRC-32 of one op's output: int8 bytes, or the f32s little-endian.
@@ -282,5 +282,5 @@ fn main() -> ! {
     hprintln!("stack high-water={} bytes", stack_bytes);
     hprintln!("PASS");
     debug::exit(debug::EXIT_SUCCESS);
-    loop {}
+    radarloc_firmware::halt()
 }

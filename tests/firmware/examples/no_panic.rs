@@ -50,7 +50,7 @@ fn panic(_: &core::panic::PanicInfo<'_>) -> ! {
 #[cfg(feature = "find-panics")]
 #[panic_handler]
 fn panic(_: &core::panic::PanicInfo<'_>) -> ! {
-    loop {}
+    radarloc_firmware::halt()
 }
 
 fn report(code: u32) {
@@ -71,15 +71,15 @@ fn main() -> ! {
     };
     let Ok(model) = MicroModel::micro(black_box(BLOB)) else {
         report(1);
-        loop {}
+        radarloc_firmware::halt()
     };
     let Ok(mut net) = Interpreter::new(model, arena) else {
         report(2);
-        loop {}
+        radarloc_firmware::halt()
     };
     let Ok(mut conv) = StreamingConverter::new(builtin::GRID_64_1_5, true, rows, image) else {
         report(3);
-        loop {}
+        radarloc_firmware::halt()
     };
     loop {
         // SAFETY: the DMA buffer is only read here, between transfers.

@@ -17,3 +17,10 @@ pub static BLOB: &[u8] = include_bytes!("../../../fixtures/models/micro-seeded.r
 pub static SCANS: &[u8] = include_bytes!("../../../fixtures/golden/scans.bin");
 /// `fixtures/golden/golden.bin`.
 pub static GOLDEN: &[u8] = include_bytes!("../../../fixtures/golden/golden.bin");
+
+/// Stops the core (waits for an interrupt that never comes).
+pub fn halt() -> ! {
+    loop {
+        cortex_m::asm::wfi();
+    }
+}

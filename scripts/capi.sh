@@ -1,0 +1,16 @@
+#!/usr/bin/env bash
+# The C API: the committed header is current (cbindgen), the static library
+# builds, and a C program compiled with gcc against both passes (error codes,
+# then the golden scans give the host's pose bits).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+cargo test -p radarloc-capi --test header
+cargo build --release -p radarloc-capi
+libs=$(cargo rustc --release -p radarloc-capi --crate-type staticlib -q -- --print native-static-libs 2>&1 |
+  sed -n 's/.*native-static-libs: //p' | head -1)
+mkdir -p target/capi
+gcc -std=c99 -O2 -Wall -Wextra -Werror -pedantic \
+  -Iradarloc-capi/include radarloc-capi/tests/c/test_capi.c \
+  target/release/libradarloc_capi.a $libs -o target/capi/test_capi
+target/capi/test_capi fixtures/models/micro-seeded.rlm fixtures/golden
