@@ -27,7 +27,8 @@ pub struct ScanResult {
 }
 
 impl ScanResult {
-    fn new(truth: Target, p: [f64; 3], q: [f64; 4]) -> Self {
+    /// The errors of estimate (`p`, `q` as w, x, y, z) against `truth`.
+    pub fn new(truth: Target, p: [f64; 3], q: [f64; 4]) -> Self {
         let d = (0..3)
             .map(|i| (p[i] - truth.p[i]).powi(2))
             .sum::<f64>()

@@ -8,6 +8,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use radarloc_core::model::{preset, ModelConfig};
 use radarloc_core::{CartesianGrid, ScanGeometry};
 use radarloc_host::cartesian::Sampling;
+use radarloc_host::eval::{ScanResult, Summary};
 use radarloc_host::frontend::model_input;
 use radarloc_host::frontend::{compare_with_reference, convert, lut_for, Agreement, ImageSummary};
 use radarloc_host::nn::blob::{read_blob, write_blob};
@@ -17,6 +18,7 @@ use radarloc_host::nn::int_ref::IntModel;
 use radarloc_host::nn::ptq::{buffer_quantization, calibrate, quantize};
 use radarloc_host::nn::weights::Weights;
 use radarloc_host::oxford::{write_grey_png, RadarScan, Sequence};
+use radarloc_host::pose::Target;
 
 #[derive(Parser, Debug)]
 #[command(
@@ -756,9 +758,24 @@ fn cmd_localize(model: &Path, inputs: &[PathBuf]) -> AnyResult<()> {
     );
     let ms = |d: std::time::Duration| d.as_secs_f64() * 1e3;
     let mut total = radarloc_host::localize::StageTimes::default();
+    // Per sequence (in input order): the int8 errors against the ground truth.
+    let mut errors: Vec<(String, Vec<ScanResult>)> = Vec::new();
     for (path, seq) in &scans {
         let scan = RadarScan::read_png(path, ScanGeometry::CTS350X)?;
         let r = loc.localize(&scan)?;
+        if let Some(s) = seq {
+            let truth = Target::from(&s.pose_at(scan.timestamp_us())?);
+            let p = [
+                r.pose.translation.x,
+                r.pose.translation.y,
+                r.pose.translation.z,
+            ];
+            let result = ScanResult::new(truth, p.map(f64::from), r.pose.q.map(f64::from));
+            match errors.last_mut() {
+                Some((name, v)) if *name == s.name() => v.push(result),
+                _ => errors.push((s.name(), vec![result])),
+            }
+        }
         let t = r.pose.translation;
         let (_, _, yaw) = r.pose.rotation.euler_angles();
         let truth = seq
@@ -800,6 +817,18 @@ fn cmd_localize(model: &Path, inputs: &[PathBuf]) -> AnyResult<()> {
         ms(total.head) / n,
         ms(total.total()) / n
     );
+    if !errors.is_empty() {
+        let mut rows: Vec<(String, Option<Summary>, Option<Summary>)> = errors
+            .iter()
+            .map(|(name, v)| (name.clone(), None, Some(Summary::of(v))))
+            .collect();
+        let all: Vec<ScanResult> = errors.iter().flat_map(|(_, v)| v.iter().copied()).collect();
+        rows.push(("all".into(), None, Some(Summary::of(&all))));
+        println!(
+            "\nerrors against gps/ins.csv (translation: Euclidean, rotation: 2·acos|<q, q̂>|)\n{}",
+            radarloc_host::eval::table(&rows)
+        );
+    }
     Ok(())
 }
 
@@ -980,7 +1009,7 @@ fn cmd_eval(
     every: usize,
     out: Option<&Path>,
 ) -> AnyResult<()> {
-    use radarloc_host::eval::{eval_sequence, table, Summary};
+    use radarloc_host::eval::{eval_sequence, table};
     if model.is_none() && weights.is_none() {
         return Err("give --model M.rlm and/or --weights W.safetensors".into());
     }
