@@ -4,19 +4,21 @@
 #
 #   1. No panic path: examples/no_panic links only if the optimizer removed
 #      every panic from blob validation, front end, inference and pose.
-#   2. Conformance: examples/conformance on QEMU mps2-an386 (Cortex-M4F) and
-#      mps2-an500 (Cortex-M7): every layer's CRC and the pose bits must equal
-#      fixtures/golden (written by `radarloc golden`).
+#   2. Conformance: examples/conformance on QEMU mps2-an386 (Cortex-M4F),
+#      mps2-an500 (Cortex-M7) and mps2-an505 (Cortex-M33, thumbv8m.main):
+#      every layer's CRC and the pose bits must equal fixtures/golden
+#      (written by `radarloc golden`).
 #   3. A mutated build (one expected CRC flipped) must fail and name op 37.
 #   4. The cost table: instructions per stage (-icount shift=7), flash/RAM
 #      from llvm-size, stack high-water mark by painting.
 set -euo pipefail
 cd "$(dirname "$0")/../tests/firmware"
 
-rustup target add thumbv7em-none-eabihf >/dev/null
+rustup target add thumbv7em-none-eabihf thumbv8m.main-none-eabihf >/dev/null
 rustup component add llvm-tools >/dev/null
 tools="$(rustc --print sysroot)/lib/rustlib/$(rustc -vV | sed -n 's/^host: //p')/bin"
 elf=target/thumbv7em-none-eabihf/release/examples
+elf33=target/thumbv8m.main-none-eabihf/release/examples
 
 run_on() { # cpu machine elf
   qemu-system-arm -cpu "$1" -machine "$2" -nographic -monitor none -serial none \
@@ -26,7 +28,8 @@ run_on() { # cpu machine elf
 
 echo "== no panic path in the inference call"
 cargo build --release --example no_panic
-echo "no_panic links: no panic is reachable"
+cargo build --release --example no_panic --target thumbv8m.main-none-eabihf
+echo "no_panic links for thumbv7em and thumbv8m.main: no panic is reachable"
 
 cargo build --release --example conformance
 for board in "cortex-m4 mps2-an386" "cortex-m7 mps2-an500"; do
@@ -36,6 +39,11 @@ for board in "cortex-m4 mps2-an386" "cortex-m7 mps2-an500"; do
   grep -q '^PASS$' "target/conformance-$2.log"
   grep -q '^cost data-independent=yes$' "target/conformance-$2.log"
 done
+cargo build --release --example conformance --target thumbv8m.main-none-eabihf
+echo "== conformance on mps2-an505 (cortex-m33)"
+run_on cortex-m33 mps2-an505 "$elf33/conformance" | tee target/conformance-mps2-an505.log
+grep -q '^PASS$' target/conformance-mps2-an505.log
+grep -q '^cost data-independent=yes$' target/conformance-mps2-an505.log
 
 echo "== a one-bit mismatch is caught and named"
 CARGO_TARGET_DIR=target/mutate cargo build --release --example conformance --features mutate
@@ -55,17 +63,18 @@ ms() { # instructions MHz → milliseconds at one instruction per cycle
 }
 m4=target/conformance-mps2-an386.log
 m7=target/conformance-mps2-an500.log
+m33=target/conformance-mps2-an505.log
 echo
 echo "## MICRO on emulated Cortex-M (one scan; identical for every fixture scan)"
 echo
-echo "| stage | instructions (M4F, an386) | instructions (M7, an500) | ms at 168 MHz | ms at 480 MHz |"
-echo "| --- | ---: | ---: | ---: | ---: |"
+echo "| stage | instructions (M4F, an386) | instructions (M7, an500) | instructions (M33, an505) | ms at 168 MHz (M4) | ms at 480 MHz (M7) |"
+echo "| --- | ---: | ---: | ---: | ---: | ---: |"
 for s in conversion attention encoder head total; do
-  a=$(stage $m4 $s); b=$(stage $m7 $s)
-  echo "| $s | $a | $b | $(ms "$a" 168) | $(ms "$b" 480) |"
+  a=$(stage $m4 $s); b=$(stage $m7 $s); c=$(stage $m33 $s)
+  echo "| $s | $a | $b | $c | $(ms "$a" 168) | $(ms "$b" 480) |"
 done
 total=$(stage $m4 total)
-echo "| budget (4 Hz radar) | | | 250.0 ($(awk -v n="$total" 'BEGIN { printf "%.2f", n / 168e3 / 250 }')× over) | 250.0 ($(awk -v n="$total" 'BEGIN { printf "%.2f", n / 480e3 / 250 }')× over) |"
+echo "| budget (4 Hz radar) | | | | 250.0 ($(awk -v n="$total" 'BEGIN { printf "%.2f", n / 168e3 / 250 }')× over) | 250.0 ($(awk -v n="$total" 'BEGIN { printf "%.2f", n / 480e3 / 250 }')× over) |"
 echo
 p=$elf/no_panic
 c=$elf/conformance

@@ -1,13 +1,19 @@
-//! Instruction counts from the CMSDK APB timer 0 at `0x4000_0000`.
+//! Instruction counts from the CMSDK APB timer 0.
 //!
-//! Under `-icount shift=7` every instruction takes 2^7 ns of virtual time
-//! and the timer runs at the 25 MHz system clock, so it advances
-//! 128 / 40 = 3.2 ticks per instruction: instructions = round(ticks·5/16)
-//! (DESIGN §8; DWT CYCCNT reads 0 on QEMU).
+//! Under `-icount shift=7` every instruction takes 2^7 ns of virtual time.
+//! On mps2-an386/an500 the timer (at `0x4000_0000`) runs at the 25 MHz
+//! system clock, so it advances 128 / 40 = 3.2 ticks per instruction:
+//! instructions = round(ticks·5/16) (DESIGN §8; DWT CYCCNT reads 0 on
+//! QEMU). On mps2-an505 the IoTKit's timer 0 sits at its secure alias
+//! `0x5000_0000` and runs at 20 MHz: 2.56 ticks per instruction,
+//! instructions = round(ticks·25/64).
 
 use core::ptr::{read_volatile, write_volatile};
 
+#[cfg(not(board_an505))]
 const BASE: usize = 0x4000_0000;
+#[cfg(board_an505)]
+const BASE: usize = 0x5000_0000;
 const CTRL: *mut u32 = BASE as *mut u32;
 const VALUE: *mut u32 = (BASE + 0x4) as *mut u32;
 const RELOAD: *mut u32 = (BASE + 0x8) as *mut u32;
@@ -45,6 +51,13 @@ impl Timer {
 }
 
 /// Instructions in `ticks`: round(ticks·5/16).
+#[cfg(not(board_an505))]
 pub const fn instructions(ticks: u64) -> u64 {
     (ticks * 5 + 8) / 16
+}
+
+/// Instructions in `ticks`: round(ticks·25/64).
+#[cfg(board_an505)]
+pub const fn instructions(ticks: u64) -> u64 {
+    (ticks * 25 + 32) / 64
 }
