@@ -33,7 +33,27 @@ pub fn exp_map(v: [f32; 3]) -> [f32; 4] {
     [libm::cosf(norm), x * k, y * k, z * k]
 }
 
+/// f32 words in [`Pose::bits`].
+pub const POSE_BITS_WORDS: usize = 13;
+
 impl Pose {
+    /// The pose's bit patterns, in the order golden vectors store them:
+    /// p_norm (3), log q (3), translation (3), q as w, x, y, z (4).
+    pub fn bits(&self) -> [u32; POSE_BITS_WORDS] {
+        let t = [self.translation.x, self.translation.y, self.translation.z];
+        let mut w = [0u32; POSE_BITS_WORDS];
+        let values = self
+            .p_norm
+            .iter()
+            .chain(&self.log_q)
+            .chain(&t)
+            .chain(&self.q);
+        for (slot, v) in w.iter_mut().zip(values) {
+            *slot = v.to_bits();
+        }
+        w
+    }
+
     /// The pose from raw outputs: `p = p_norm·std + mean`, `q = exp(log q)`.
     pub fn from_outputs(p_norm: [f32; 3], log_q: [f32; 3], mean: [f32; 3], std: [f32; 3]) -> Self {
         let p: [f32; 3] = core::array::from_fn(|i| {

@@ -112,16 +112,9 @@ pub struct GoldenScan {
 impl GoldenScan {
     /// The 16 pose words of `golden.bin`.
     pub fn pose_bits(&self) -> [u32; POSE_WORDS] {
-        let p = &self.pose;
         let mut w = [0u32; POSE_WORDS];
-        let values = p
-            .p_norm
-            .iter()
-            .chain(&p.log_q)
-            .chain(p.translation.iter())
-            .chain(&p.q);
-        for (slot, v) in w.iter_mut().zip(values) {
-            *slot = v.to_bits();
+        for (slot, bits) in w.iter_mut().zip(self.pose.bits()) {
+            *slot = bits;
         }
         w
     }

@@ -20,7 +20,7 @@ use radarloc_core::blob::crc32;
 use radarloc_core::interpreter::{Interpreter, MicroModel};
 use radarloc_core::model::{Stage, MICRO_ARENA_BYTES};
 use radarloc_core::polar::{builtin, stream_row_buffer_len, Progress, StreamingConverter};
-use radarloc_core::{LayerOutput, Pose, ScanGeometry};
+use radarloc_core::{LayerOutput, ScanGeometry};
 use radarloc_firmware::timer::{instructions, Timer};
 use radarloc_firmware::vectors::{Golden, Scans, ROW_META};
 use radarloc_firmware::{stack, BLOB, GOLDEN, SCANS};
@@ -101,20 +101,6 @@ const fn mutation(op: usize) -> u32 {
     } else {
         0
     }
-}
-
-fn pose_words(p: &Pose) -> [u32; 13] {
-    let mut w = [0u32; 13];
-    let values = p
-        .p_norm
-        .iter()
-        .chain(&p.log_q)
-        .chain(p.translation.iter())
-        .chain(&p.q);
-    for (slot, v) in w.iter_mut().zip(values) {
-        *slot = v.to_bits();
-    }
-    w
 }
 
 /// Copies row `k` of scan `s` into the row buffer (the bins past the cut stay 0).
@@ -208,7 +194,7 @@ fn main() -> ! {
         let Some(pose) = pose else {
             fail(format_args!("scan {s}: no pose"))
         };
-        for (w, got) in pose_words(&pose).into_iter().enumerate() {
+        for (w, got) in pose.bits().into_iter().enumerate() {
             let want = golden.pose_word(s, w).unwrap_or(!got);
             if got != want {
                 fail(format_args!(
