@@ -1,8 +1,8 @@
 //! `convolve_s8`: 2-D convolution over the channel concatenation of up to
 //! two CHW inputs, per-channel requantization.
 //!
-//! Each output row is computed in tiles of [`TILE`] pixels held in local
-//! int32 accumulators; for every (input channel, tap) the span of the tile
+//! Output pixels are computed in blocks of [`BLOCK`] int32 accumulators
+//! (a column tile × as many rows as fit); for every tap the span of the tile
 //! whose input column is inside the image is found arithmetically, so the
 //! inner loop is a branch-free multiply-accumulate over contiguous input
 //! (stride one) or strided input. Padding taps contribute nothing, as the
@@ -13,8 +13,22 @@
 use super::params::{Dims, LeI32s, OffsetParams, PerChannelQuant, Window};
 use crate::error::Error;
 
-/// Output pixels accumulated at once (128 B of stack).
-const TILE: usize = 32;
+/// Output pixels accumulated at once (1 KiB of stack).
+const BLOCK: usize = 256;
+
+/// `accs[t] += w·(xs[t·stride] + input_offset)`, wrapping.
+#[inline(always)]
+fn mac_row(accs: &mut [i32], xs: &[i8], stride: usize, w: i32, input_offset: i32) {
+    if stride == 1 {
+        for (a, &x) in accs.iter_mut().zip(xs) {
+            *a = a.wrapping_add(w * (i32::from(x) + input_offset));
+        }
+    } else {
+        for (a, &x) in accs.iter_mut().zip(xs.iter().step_by(stride)) {
+            *a = a.wrapping_add(w * (i32::from(x) + input_offset));
+        }
+    }
+}
 
 /// The (concatenated) input of a convolution: two CHW parts of one
 /// height × width (the second may be empty).
@@ -126,6 +140,12 @@ pub fn convolve_s8(
         return Ok(());
     }
     let plane = oh * ow;
+    // Column tiles of at most BLOCK pixels, then blocks of rows filling BLOCK
+    // accumulators: the valid span of a tap is found once per block and
+    // reused for every input channel and row.
+    let tile_w = ow.min(BLOCK);
+    let rows_per_block = (BLOCK / tile_w).max(1);
+    let mut acc = [0i32; BLOCK];
     for co in 0..cout {
         // Ranges, not a zip of chunk iterators: an outlined `Zip::new`
         // keeps a division-by-zero panic the optimizer cannot remove.
@@ -137,44 +157,52 @@ pub fn convolve_s8(
         };
         let b = bias.get(co).ok_or(Error::OperandShape)?;
         let mq = quant.get(co).ok_or(Error::OperandShape)?;
-        for (oy, out_row) in out_plane.chunks_exact_mut(ow.max(1)).enumerate() {
-            for (tile, out_tile) in out_row.chunks_mut(TILE).enumerate() {
-                let ox0 = tile * TILE;
-                let n = out_tile.len();
-                let mut acc = [b; TILE];
-                for (plane, w_ci) in input.planes().zip(w_co.chunks_exact((k * k).max(1))) {
-                    for (ky, w_row) in w_ci.chunks_exact(k.max(1)).enumerate() {
-                        // Input row oy·stride + ky − pad, if inside the image.
-                        let iy = oy * stride + ky;
-                        if iy < pad || iy - pad >= ih {
+        for ox0 in (0..ow).step_by(tile_w) {
+            let n = tile_w.min(ow - ox0);
+            for oy0 in (0..oh).step_by(rows_per_block) {
+                let rows = rows_per_block.min(oh - oy0);
+                let Some(block) = acc.get_mut(..rows * n) else {
+                    return Err(Error::OperandShape);
+                };
+                block.fill(b);
+                for ky in 0..k {
+                    for kx in 0..k {
+                        let (lo, hi) = valid_span(ox0, n, stride, kx, pad, iw);
+                        if lo >= hi {
                             continue;
                         }
-                        let row_start = (iy - pad) * iw;
-                        let Some(row) = plane.get(row_start..row_start + iw) else {
-                            return Err(Error::OperandShape);
-                        };
-                        for (kx, &w) in w_row.iter().enumerate() {
-                            let (lo, hi) = valid_span(ox0, n, stride, kx, pad, iw);
-                            let ix = (ox0 + lo) * stride + kx - pad;
-                            let (Some(xs), Some(accs)) = (row.get(ix..), acc.get_mut(lo..hi))
-                            else {
-                                continue;
+                        let ix = (ox0 + lo) * stride + kx - pad;
+                        for (ci, plane_in) in input.planes().enumerate() {
+                            let Some(&w) = w_co.get((ci * k + ky) * k + kx) else {
+                                return Err(Error::OperandShape);
                             };
                             let w = i32::from(w);
-                            if stride == 1 {
-                                for (a, &x) in accs.iter_mut().zip(xs) {
-                                    *a = a.wrapping_add(w * (i32::from(x) + input_offset));
+                            for r in 0..rows {
+                                // Input row (oy0 + r)·stride + ky − pad, if inside.
+                                let iy = (oy0 + r) * stride + ky;
+                                if iy < pad || iy - pad >= ih {
+                                    continue;
                                 }
-                            } else {
-                                for (a, &x) in accs.iter_mut().zip(xs.iter().step_by(stride)) {
-                                    *a = a.wrapping_add(w * (i32::from(x) + input_offset));
-                                }
+                                let at = (iy - pad) * iw + ix;
+                                let (Some(xs), Some(accs)) = (
+                                    plane_in.get(at..(iy - pad + 1) * iw),
+                                    block.get_mut(r * n + lo..r * n + hi),
+                                ) else {
+                                    continue;
+                                };
+                                mac_row(accs, xs, stride, w, input_offset);
                             }
                         }
                     }
                 }
-                for (o, &a) in out_tile.iter_mut().zip(&acc) {
-                    *o = params.requantize(a, mq);
+                for (r, acc_row) in block.chunks_exact(n.max(1)).enumerate() {
+                    let at = (oy0 + r) * ow + ox0;
+                    let Some(out_row) = out_plane.get_mut(at..at + n) else {
+                        return Err(Error::OperandShape);
+                    };
+                    for (o, &a) in out_row.iter_mut().zip(acc_row) {
+                        *o = params.requantize(a, mq);
+                    }
                 }
             }
         }
