@@ -13,4 +13,4 @@ mkdir -p target/capi
 gcc -std=c99 -O2 -Wall -Wextra -Werror -pedantic \
   -Iradarloc-capi/include radarloc-capi/tests/c/test_capi.c \
   target/release/libradarloc_capi.a $libs -o target/capi/test_capi
-target/capi/test_capi fixtures/models/micro-seeded.rlm fixtures/golden
+target/capi/test_capi fixtures/models/micro.rlm fixtures/golden

@@ -35,7 +35,7 @@
 //! | 2 | scans `S` |
 //! | 2 | ops `N` per scan |
 //! | 2 | reserved (0) |
-//! | 4 | CRC-32 of the blob the vectors belong to |
+//! | 4 | the blob's own CRC-32 (its last 4 bytes: the CRC of everything before them) |
 //! | `S·(4·N + 4·16)` | per scan: `N` layer CRC-32s (int8 bytes, or f32 LE bytes of a last layer), then 16 f32 bit patterns: p_norm (3), log q (3), translation (3), q as w, x, y, z (4), and 3 zero words |
 
 use std::path::{Path, PathBuf};
@@ -123,7 +123,9 @@ impl GoldenScan {
 /// Vectors for a set of scans.
 #[derive(Clone, Debug)]
 pub struct Golden {
-    /// CRC-32 of the blob.
+    /// The blob's own CRC-32 (its last four bytes), which names it. (The
+    /// CRC of the *whole* blob would not: a message followed by its CRC
+    /// always has the CRC-32 residue 0x2144DF1C.)
     pub blob_crc: u32,
     /// Geometry of the scans.
     pub geometry: ScanGeometry,
@@ -133,6 +135,11 @@ pub struct Golden {
     pub rows: Vec<u8>,
     /// Expected outputs per scan.
     pub scans: Vec<GoldenScan>,
+}
+
+/// The blob's own CRC-32: CRC of all but its last four bytes.
+pub fn blob_id(blob: &[u8]) -> u32 {
+    crc32fast::hash(&blob[..blob.len().saturating_sub(4)])
 }
 
 /// Range bins a grid's table can read: the half-diagonal of the grid, plus
@@ -191,7 +198,7 @@ pub fn make(blob: &[u8], scans: &[RadarScan]) -> Result<Golden, GoldenError> {
     let lut = lut_for(geometry, cfg.input)?;
     let stored_bins = bins_read(&geometry, &cfg.input);
     let mut golden = Golden {
-        blob_crc: crc32fast::hash(blob),
+        blob_crc: blob_id(blob),
         geometry,
         stored_bins,
         rows: Vec::new(),

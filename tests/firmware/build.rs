@@ -19,11 +19,7 @@ fn main() {
     for f in ["memory-mps2.x", "memory-an505.x"] {
         println!("cargo:rerun-if-changed={f}");
     }
-    for f in [
-        "golden/scans.bin",
-        "golden/golden.bin",
-        "models/micro-seeded.rlm",
-    ] {
+    for f in ["golden/scans.bin", "golden/golden.bin", "models/micro.rlm"] {
         println!("cargo:rerun-if-changed=../../fixtures/{f}");
     }
 }

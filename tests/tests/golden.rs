@@ -15,7 +15,7 @@ const GOLDEN_SCANS: [&str; 4] = [
     "sim/2019-01-11-13-46-45/radar/1547214405000000.png",
     "sim/2019-01-11-13-46-45/radar/1547214405252500.png",
 ];
-const GOLDEN_BLOB: &str = "models/micro-seeded.rlm";
+const GOLDEN_BLOB: &str = "models/micro.rlm";
 
 fn scans() -> Vec<RadarScan> {
     GOLDEN_SCANS
@@ -48,7 +48,13 @@ fn committed_vectors_are_current() {
 fn vectors_differ_per_scan_and_name_their_blob() {
     let blob = std::fs::read(fixtures_dir().join(GOLDEN_BLOB)).expect("blob");
     let g = golden::make(&blob, &scans()).expect("golden vectors");
-    assert_eq!(g.blob_crc, radarloc_core::blob::crc32(&blob));
+    assert_eq!(
+        g.blob_crc,
+        radarloc_core::blob::crc32(&blob[..blob.len() - 4])
+    );
+    // Another blob has another name.
+    let seeded = std::fs::read(fixtures_dir().join("models/micro-seeded.rlm")).expect("blob");
+    assert_ne!(golden::blob_id(&seeded), g.blob_crc);
     // The input layers of different scans differ, so the checks can fail.
     assert_ne!(g.scans[0].layers[0], g.scans[2].layers[0]);
     assert_ne!(g.scans[0].pose_bits(), g.scans[2].pose_bits());

@@ -117,11 +117,12 @@ fn main() -> ! {
     let timer = Timer::start();
     let scans = Scans::parse(SCANS).unwrap_or_else(|e| fail(format_args!("scans.bin: {e:?}")));
     let golden = Golden::parse(GOLDEN).unwrap_or_else(|e| fail(format_args!("golden.bin: {e:?}")));
-    if golden.blob_crc != crc32(BLOB) {
+    // The blob's own CRC (its last four bytes) names it.
+    let blob_crc = crc32(BLOB.get(..BLOB.len().saturating_sub(4)).unwrap_or(&[]));
+    if golden.blob_crc != blob_crc {
         fail(format_args!(
             "golden.bin was made for blob {:08x}, linked {:08x}",
-            golden.blob_crc,
-            crc32(BLOB)
+            golden.blob_crc, blob_crc
         ));
     }
     if scans.count != golden.count

@@ -12,7 +12,7 @@ pub mod timer;
 pub mod vectors;
 
 /// The blob the vectors were made with (`fixtures/golden`, see `fixtures/README.md`).
-pub static BLOB: &[u8] = include_bytes!("../../../fixtures/models/micro-seeded.rlm");
+pub static BLOB: &[u8] = include_bytes!("../../../fixtures/models/micro.rlm");
 /// `fixtures/golden/scans.bin`.
 pub static SCANS: &[u8] = include_bytes!("../../../fixtures/golden/scans.bin");
 /// `fixtures/golden/golden.bin`.

@@ -79,7 +79,7 @@ pub struct Golden {
     pub count: usize,
     /// Ops per scan.
     pub ops: usize,
-    /// CRC-32 of the blob the vectors were made with.
+    /// The own CRC-32 (last four bytes) of the blob the vectors were made with.
     pub blob_crc: u32,
 }
 
