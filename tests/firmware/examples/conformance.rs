@@ -216,6 +216,8 @@ fn main() -> ! {
     // chain's (plus this frame), not the semihosting formatter's.
     stack::paint();
     let mut costs = [[0u64; 4]; MAX_SCANS];
+    // Per op, of the last scan (the same for every scan: see above).
+    let mut op_instructions = [0u64; radarloc_core::model::MICRO_SIZE.0];
     if scans.count > MAX_SCANS {
         fail(format_args!("at most {MAX_SCANS} scans"));
     }
@@ -243,7 +245,11 @@ fn main() -> ! {
                 Some(Stage::Encoder) => 2,
                 Some(Stage::Head) => 3,
             };
-            stage_instructions[slot] += instructions(u64::from(Timer::ticks(last, now)));
+            let n = instructions(u64::from(Timer::ticks(last, now)));
+            stage_instructions[slot] += n;
+            if let Some(o) = op_instructions.get_mut(i) {
+                *o = n;
+            }
             last = timer.now();
         });
         if let Err(e) = result {
@@ -263,6 +269,10 @@ fn main() -> ! {
             n[3],
             n.iter().sum::<u64>()
         );
+    }
+    for (i, n) in op_instructions.iter().enumerate().take(ops) {
+        let tag = graph.ops().get(i).map(|o| o.tag);
+        hprintln!("cost op={} instructions={} {:?}", i, n, tag);
     }
     let same = costs.iter().all(|c| *c == costs[0]);
     hprintln!("cost data-independent={}", if same { "yes" } else { "no" });
