@@ -168,12 +168,14 @@ fn main() -> ! {
     for s in 0..scans.count {
         conv.reset();
         let mut diverged: Option<(usize, u32, u32)> = None;
+        let mut layers = 0;
         let mut pose = None;
         for k in 0..scans.azimuths {
             load_row(&scans, row, s, k);
             let azimuth = radarloc_core::polar::AzimuthRow::parse(row, &GEOMETRY)
                 .unwrap_or_else(|e| fail(format_args!("scan {s} row {k}: {e:?}")));
             let result = net.push_row_with(&mut conv, azimuth, |i, _, out| {
+                layers += 1;
                 let got = checksum(out);
                 let want = golden.layer(s, i).map_or(!got, |w| w ^ mutation(i));
                 if got != want && diverged.is_none() {
@@ -190,6 +192,11 @@ fn main() -> ! {
             let tag = graph.ops().get(i).map(|o| o.tag);
             fail(format_args!(
                 "scan {s}: first diverging layer is op {i} {tag:?}: CRC {got:08x}, host {want:08x}"
+            ));
+        }
+        if layers != ops {
+            fail(format_args!(
+                "scan {s}: {layers} layers ran, golden.bin has {ops}"
             ));
         }
         let Some(pose) = pose else {
