@@ -6,7 +6,8 @@
 #   bash scripts/ship-micro.sh WEIGHTS DATASET
 #
 # DATASET is the default simulated dataset (`radarloc simulate --out DATASET`);
-# the blob is calibrated on its first training traversal.
+# the blob is calibrated on its first training traversal (99.9th-percentile
+# activation ranges).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 weights=$1
@@ -17,7 +18,7 @@ cargo build --release -p radarloc-host --bin radarloc
 R=target/release/radarloc
 cp "$weights" fixtures/models/micro.safetensors
 $R pack --weights fixtures/models/micro.safetensors --calibrate "$data/2019-01-10-13-30-44" \
-  --out fixtures/models/micro.rlm
+  --percentile 99.9 --out fixtures/models/micro.rlm
 $R golden --model fixtures/models/micro.rlm --out fixtures/golden --scans \
   fixtures/sim/2019-01-10-13-30-44/radar/1547127044000000.png \
   fixtures/sim/2019-01-10-13-30-44/radar/1547127044252500.png \
