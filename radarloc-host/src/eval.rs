@@ -27,8 +27,14 @@ pub struct ScanResult {
 }
 
 impl ScanResult {
+    /// The errors of the core's `pose` against `truth`.
+    pub fn of_pose(truth: Target, pose: &radarloc_core::Pose) -> Self {
+        let p = [pose.translation.x, pose.translation.y, pose.translation.z];
+        Self::new(truth, p.map(f64::from), pose.q.map(f64::from))
+    }
+
     /// The errors of estimate (`p`, `q` as w, x, y, z) against `truth`.
-    pub fn new(truth: Target, p: [f64; 3], q: [f64; 4]) -> Self {
+    fn new(truth: Target, p: [f64; 3], q: [f64; 4]) -> Self {
         let d = (0..3)
             .map(|i| (p[i] - truth.p[i]).powi(2))
             .sum::<f64>()
@@ -114,9 +120,7 @@ pub fn eval_sequence(
             ));
         }
         if let Some(loc) = int8.as_deref_mut() {
-            let pose = loc.localize(&scan)?.pose;
-            let p = [pose.translation.x, pose.translation.y, pose.translation.z].map(f64::from);
-            qs.push(ScanResult::new(truth, p, pose.q.map(f64::from)));
+            qs.push(ScanResult::of_pose(truth, &loc.localize(&scan)?.pose));
         }
         tick();
     }

@@ -24,12 +24,40 @@ const TABLE: [u32; 256] = {
 
 /// CRC-32 of `data`.
 pub fn crc32(data: &[u8]) -> u32 {
-    let mut c = 0xFFFF_FFFFu32;
-    for &b in data {
-        let index = usize::from((c as u8) ^ b);
-        c = TABLE.get(index).copied().unwrap_or(0) ^ (c >> 8);
+    let mut c = Crc32::new();
+    c.update(data);
+    c.finish()
+}
+
+/// CRC-32 over data that arrives in pieces (e.g. f32 outputs serialized
+/// one value at a time); `finish` equals [`crc32`] of the concatenation.
+#[derive(Clone, Copy, Debug)]
+pub struct Crc32(u32);
+
+impl Crc32 {
+    /// An empty CRC.
+    pub const fn new() -> Self {
+        Self(0xFFFF_FFFF)
     }
-    !c
+
+    /// Adds `data`.
+    pub fn update(&mut self, data: &[u8]) {
+        for &b in data {
+            let index = usize::from((self.0 as u8) ^ b);
+            self.0 = TABLE.get(index).copied().unwrap_or(0) ^ (self.0 >> 8);
+        }
+    }
+
+    /// The CRC of everything added.
+    pub const fn finish(&self) -> u32 {
+        !self.0
+    }
+}
+
+impl Default for Crc32 {
+    fn default() -> Self {
+        Self::new()
+    }
 }
 
 #[cfg(test)]
@@ -38,6 +66,10 @@ mod tests {
     fn check_value() {
         // The standard check value of CRC-32/ISO-HDLC.
         assert_eq!(super::crc32(b"123456789"), 0xCBF4_3926);
+        let mut c = super::Crc32::new();
+        c.update(b"1234");
+        c.update(b"56789");
+        assert_eq!(c.finish(), 0xCBF4_3926);
         assert_eq!(super::crc32(b""), 0);
     }
 }

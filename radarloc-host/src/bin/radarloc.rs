@@ -765,12 +765,7 @@ fn cmd_localize(model: &Path, inputs: &[PathBuf]) -> AnyResult<()> {
         let r = loc.localize(&scan)?;
         if let Some(s) = seq {
             let truth = Target::from(&s.pose_at(scan.timestamp_us())?);
-            let p = [
-                r.pose.translation.x,
-                r.pose.translation.y,
-                r.pose.translation.z,
-            ];
-            let result = ScanResult::new(truth, p.map(f64::from), r.pose.q.map(f64::from));
+            let result = ScanResult::of_pose(truth, &r.pose);
             match errors.last_mut() {
                 Some((name, v)) if *name == s.name() => v.push(result),
                 _ => errors.push((s.name(), vec![result])),

@@ -16,7 +16,7 @@ use core::ptr::addr_of_mut;
 
 use cortex_m_rt::entry;
 use cortex_m_semihosting::{debug, hprintln};
-use radarloc_core::blob::crc32;
+use radarloc_core::blob::{crc32, Crc32};
 use radarloc_core::interpreter::{Interpreter, MicroModel};
 use radarloc_core::model::{Stage, MICRO_ARENA_BYTES};
 use radarloc_core::polar::{builtin, stream_row_buffer_len, Progress, StreamingConverter};
@@ -52,44 +52,14 @@ fn fail(what: core::fmt::Arguments<'_>) -> ! {
 /// CRC-32 of one op's output: int8 bytes, or the f32s little-endian.
 fn checksum(out: LayerOutput<'_>) -> u32 {
     match out {
-        LayerOutput::Int8(v) => crc32(bytemuck_i8(v)),
+        LayerOutput::Int8(v) => crc32(bytemuck::cast_slice(v)),
         LayerOutput::F32(v) => {
-            let mut c = Crc::new();
+            let mut c = Crc32::new();
             for x in v {
                 c.update(&x.to_le_bytes());
             }
             c.finish()
         }
-    }
-}
-
-fn bytemuck_i8(v: &[i8]) -> &[u8] {
-    // SAFETY: i8 and u8 have the same size and alignment, every bit pattern valid.
-    unsafe { core::slice::from_raw_parts(v.as_ptr().cast(), v.len()) }
-}
-
-/// Incremental CRC-32 over pieces (same polynomial as `radarloc_core::blob::crc32`).
-struct Crc(u32);
-
-impl Crc {
-    const fn new() -> Self {
-        Self(0xFFFF_FFFF)
-    }
-    fn update(&mut self, bytes: &[u8]) {
-        for &b in bytes {
-            let mut c = self.0 ^ u32::from(b);
-            for _ in 0..8 {
-                c = if c & 1 != 0 {
-                    0xEDB8_8320 ^ (c >> 1)
-                } else {
-                    c >> 1
-                };
-            }
-            self.0 = c;
-        }
-    }
-    const fn finish(&self) -> u32 {
-        !self.0
     }
 }
 
