@@ -10,7 +10,8 @@
 # EPOCHS_HIGH (default 12), then 2.5e-4 up to EPOCHS_TOTAL (default 14). The
 # four runs go in parallel with one thread each (on two cores that is 1.6×
 # the throughput of one two-thread run after another). Writes OUT/<variant>/
-# (checkpoints, train.log, model.rlm, eval/) and OUT/table.md.
+# (checkpoints, train.log, model.rlm, eval/) and OUT/table.md; rerunning it
+# resumes where it stopped.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 data=$1
@@ -34,14 +35,25 @@ mkdir -p "$out"
 R=$out/radarloc
 cp target/release/radarloc "$R"
 
+# Epochs a run folder has completed (0 if none).
+epochs_done() {
+  [ -f "$1/state.json" ] && grep -o '"epoch": [0-9]*' "$1/state.json" | head -1 | grep -o '[0-9]*$' || echo 0
+}
+
+# Trains one variant; a finished phase is skipped, so rerunning the script
+# after an interruption only does what is left.
 train_variant() {
   local name=$1 dir=$out/$1
   # shellcheck disable=SC2086 # the flags are words
   local common=(train --data "$data" --train "${train_seqs[@]}" --val "${test_seqs[0]}"
     --preset MICRO ${flags[$name]} --no-geometric --batch 4 --max-steps 500 --out "$dir")
   mkdir -p "$dir"
-  RAYON_NUM_THREADS=1 "$R" "${common[@]}" --lr 1e-3 --epochs "$high" >"$dir/train.log" 2>&1
-  RAYON_NUM_THREADS=1 "$R" "${common[@]}" --lr 2.5e-4 --epochs "$total" --resume >>"$dir/train.log" 2>&1
+  if [ "$(epochs_done "$dir")" -lt "$high" ]; then
+    RAYON_NUM_THREADS=1 "$R" "${common[@]}" --lr 1e-3 --epochs "$high" >"$dir/train.log" 2>&1
+  fi
+  if [ "$(epochs_done "$dir")" -lt "$total" ]; then
+    RAYON_NUM_THREADS=1 "$R" "${common[@]}" --lr 2.5e-4 --epochs "$total" --resume >>"$dir/train.log" 2>&1
+  fi
 }
 
 for v in "${variants[@]}"; do
@@ -59,7 +71,8 @@ for v in "${variants[@]}"; do
     --percentile 99.9 --out "$dir/model.rlm"
   "$R" eval --model "$dir/model.rlm" --weights "$dir/weights.safetensors" \
     --data "$data" --seqs "${test_seqs[@]}" --every 5 --out "$dir/eval" | tee "$dir/eval/table.md"
-  secs=$(grep -o ', [0-9]* s$' "$dir/train.log" | awk '{ s += $2 } END { print s }')
+  # Wall time of all epochs (four runs shared two cores).
+  secs=$(grep -o '"seconds": [0-9.]*' "$dir/state.json" | awk '{ s += $2 } END { printf "%.0f", s }')
   # The "all" row of eval's table: | all | scans | fm | fmed | im | imed |
   row=$(grep '^| all ' "$dir/eval/table.md" | cut -d'|' -f4-7)
   echo "| $v | \`${flags[$v]}\` | ${secs} s |$row|" >>"$out/table.md"
