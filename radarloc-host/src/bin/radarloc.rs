@@ -905,7 +905,7 @@ fn cmd_montage(out: &Path, inputs: &[PathBuf]) -> AnyResult<()> {
 #[cfg(feature = "train")]
 fn cmd_train(a: &TrainArgs) -> AnyResult<()> {
     use radarloc_host::train::data::load_sequence;
-    use radarloc_host::train::{TrainConfig, Trainer};
+    use radarloc_host::train::{TrainConfig, TrainEvent, Trainer};
     let name = match (a.attention.as_str(), a.encoder.as_str()) {
         ("unet++", "densenet") => a.preset.clone(),
         ("unet", "densenet") => format!("{}-UNET", a.preset),
@@ -968,32 +968,40 @@ fn cmd_train(a: &TrainArgs) -> AnyResult<()> {
         .progress_chars("=> "),
     );
     let start = std::time::Instant::now();
-    t.run(&train, val.as_ref(), &a.out, &mut |r| {
-        bar.set_length(r.steps as u64);
-        bar.set_position(r.step as u64);
-        bar.set_prefix(r.epoch.to_string());
-        bar.set_message(format!(
-            "loss {:.4} β {:.3} γ {:.3}",
-            r.loss, r.weights[0], r.weights[1]
-        ));
+    t.run(&train, val.as_ref(), &a.out, &mut |event| match event {
+        TrainEvent::Step(r) => {
+            bar.set_length(r.steps as u64);
+            bar.set_position(r.step as u64);
+            bar.set_prefix(r.epoch.to_string());
+            bar.set_message(format!(
+                "loss {:.4} β {:.3} γ {:.3}",
+                r.loss, r.weights[0], r.weights[1]
+            ));
+        }
+        // Printed as each epoch ends, above the bar, so a log file (where
+        // the bar is hidden) shows the run's progress too.
+        TrainEvent::Epoch(e) => bar.suspend(|| println!("{}", epoch_line(e))),
     })?;
     bar.finish_and_clear();
-    for e in &t.state().history {
-        let val = match (e.val_translation_m, e.val_rotation_deg) {
-            (Some(t), Some(r)) => format!("val {t:.2} m / {r:.2}°"),
-            _ => "no validation".to_string(),
-        };
-        println!(
-            "epoch {:>3}: loss {:.4}, β {:.3}, γ {:.3}, {val}, {:.0} s",
-            e.epoch, e.loss, e.weights[0], e.weights[1], e.seconds
-        );
-    }
     println!(
         "{:.0} s; weights in {}",
         start.elapsed().as_secs_f64(),
         a.out.join("weights.safetensors").display()
     );
     Ok(())
+}
+
+/// One line per epoch: loss, β, γ, validation errors, time.
+#[cfg(feature = "train")]
+fn epoch_line(e: &radarloc_host::train::EpochRecord) -> String {
+    let val = match (e.val_translation_m, e.val_rotation_deg) {
+        (Some(t), Some(r)) => format!("val {t:.2} m / {r:.2}°"),
+        _ => "no validation".to_string(),
+    };
+    format!(
+        "epoch {:>3}: loss {:.4}, β {:.3}, γ {:.3}, {val}, {:.0} s",
+        e.epoch, e.loss, e.weights[0], e.weights[1], e.seconds
+    )
 }
 
 fn cmd_eval(

@@ -11,4 +11,4 @@ pub mod trainer;
 mod tests;
 
 pub use net::{BurnNet, NetParams, OpParams};
-pub use trainer::{TrainConfig, Trainer};
+pub use trainer::{EpochRecord, StepReport, TrainConfig, TrainEvent, Trainer};

@@ -8,7 +8,7 @@ use radarloc_core::model::{preset, ModelConfig, MICRO};
 
 use super::data::{load_sequence, SequenceData};
 use super::net::BurnNet;
-use super::trainer::{TrainConfig, Trainer};
+use super::trainer::{TrainConfig, TrainEvent, Trainer};
 use crate::nn::float_ref::FloatModel;
 use crate::nn::weights::Weights;
 
@@ -114,8 +114,17 @@ fn a_smoke_run_reduces_the_loss_and_resumes_exactly() {
     // A finished epoch without validation, then checkpoint, resume, and take
     // the same next step on both.
     let dir = tempfile::tempdir().unwrap();
-    t.run(&data, None, dir.path(), &mut |_| {}).unwrap();
+    let (mut steps, mut epochs, before) = (0, Vec::new(), t.state().step);
+    t.run(&data, None, dir.path(), &mut |e| match e {
+        TrainEvent::Step(_) => steps += 1,
+        TrainEvent::Epoch(r) => epochs.push(*r),
+    })
+    .unwrap();
     assert_eq!(t.state().history.len(), 1);
+    // The epoch is reported once, after its steps, as it was recorded.
+    assert!(steps > 0);
+    assert_eq!(t.state().step - before, steps);
+    assert_eq!(epochs, t.state().history);
     t.checkpoint(dir.path()).unwrap();
     let mut r = Trainer::resume(cfg, &data, dir.path()).unwrap();
     assert_eq!(r.state().step, t.state().step);

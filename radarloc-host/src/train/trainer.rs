@@ -102,6 +102,15 @@ pub struct StepReport {
     pub weights: [f32; 4],
 }
 
+/// What [`Trainer::run`] reports as it goes.
+#[derive(Clone, Copy, Debug)]
+pub enum TrainEvent<'a> {
+    /// An optimizer step was taken.
+    Step(StepReport),
+    /// An epoch ended (validated and checkpointed).
+    Epoch(&'a EpochRecord),
+}
+
 /// A training run.
 pub struct Trainer {
     cfg: TrainConfig,
@@ -269,7 +278,7 @@ impl Trainer {
         train: &[SequenceData],
         val: Option<&SequenceData>,
         out: &Path,
-        on_step: &mut dyn FnMut(StepReport),
+        on_event: &mut dyn FnMut(TrainEvent<'_>),
     ) -> Result<(), ModelError> {
         std::fs::create_dir_all(out).map_err(err)?;
         let mut samples = self.samples(train);
@@ -292,13 +301,13 @@ impl Trainer {
             for (k, batch) in batches.iter().take(steps).enumerate() {
                 let loss = self.step(train, batch)?;
                 total += loss;
-                on_step(StepReport {
+                on_event(TrainEvent::Step(StepReport {
                     epoch,
                     step: k + 1,
                     steps,
                     loss,
                     weights: self.loss_weights(),
-                });
+                }));
             }
             let (val_t, val_r) = match val {
                 Some(v) => {
@@ -317,6 +326,9 @@ impl Trainer {
                 seconds: start.elapsed().as_secs_f64(),
             });
             self.checkpoint(out)?;
+            if let Some(record) = self.state.history.last() {
+                on_event(TrainEvent::Epoch(record));
+            }
         }
         Ok(())
     }
