@@ -3,11 +3,13 @@
 # (tests/firmware). Needs qemu-system-arm and the thumbv7em target.
 #
 #   1. No panic path: examples/no_panic links only if the optimizer removed
-#      every panic from blob validation, front end, inference and pose.
-#   2. Conformance: examples/conformance on QEMU mps2-an386 (Cortex-M4F),
-#      mps2-an500 (Cortex-M7) and mps2-an505 (Cortex-M33, thumbv8m.main):
-#      every layer's CRC and the pose bits must equal fixtures/golden
-#      (written by `radarloc golden`).
+#      every panic from blob validation, front end, inference and pose
+#      (with the DSP convolution and with the portable one).
+#   2. Conformance: examples/conformance on QEMU mps2-an386 (Cortex-M4F) and
+#      mps2-an500 (Cortex-M7) with the core's `dsp` feature (SXTB16/SMLAD),
+#      and on mps2-an505 (Cortex-M33, thumbv8m.main) with the portable
+#      kernels: every layer's CRC and the pose bits must equal
+#      fixtures/golden (written by `radarloc golden`).
 #   3. A mutated build (one expected CRC flipped) must fail and name op 37.
 #   4. The cost table: instructions per stage (-icount shift=7), flash/RAM
 #      from llvm-size, stack high-water mark by painting.
@@ -27,9 +29,10 @@ run_on() { # cpu machine elf
 }
 
 echo "== no panic path in the inference call"
+cargo build --release --example no_panic --no-default-features
+cargo build --release --example no_panic --no-default-features --target thumbv8m.main-none-eabihf
 cargo build --release --example no_panic
-cargo build --release --example no_panic --target thumbv8m.main-none-eabihf
-echo "no_panic links for thumbv7em and thumbv8m.main: no panic is reachable"
+echo "no_panic links for thumbv7em (portable and dsp) and thumbv8m.main: no panic is reachable"
 
 cargo build --release --example conformance
 for board in "cortex-m4 mps2-an386" "cortex-m7 mps2-an500"; do
@@ -39,8 +42,8 @@ for board in "cortex-m4 mps2-an386" "cortex-m7 mps2-an500"; do
   grep -q '^PASS$' "target/conformance-$2.log"
   grep -q '^cost data-independent=yes$' "target/conformance-$2.log"
 done
-cargo build --release --example conformance --target thumbv8m.main-none-eabihf
-echo "== conformance on mps2-an505 (cortex-m33)"
+cargo build --release --example conformance --no-default-features --target thumbv8m.main-none-eabihf
+echo "== conformance on mps2-an505 (cortex-m33, portable kernels)"
 run_on cortex-m33 mps2-an505 "$elf33/conformance" | tee target/conformance-mps2-an505.log
 grep -q '^PASS$' target/conformance-mps2-an505.log
 grep -q '^cost data-independent=yes$' target/conformance-mps2-an505.log
@@ -74,7 +77,8 @@ for s in conversion attention encoder head total; do
   echo "| $s | $a | $b | $c | $(ms "$a" 168) | $(ms "$b" 480) |"
 done
 total=$(stage $m4 total)
-echo "| budget (4 Hz radar) | | | | 250.0 ($(awk -v n="$total" 'BEGIN { printf "%.2f", n / 168e3 / 250 }')× over) | 250.0 ($(awk -v n="$total" 'BEGIN { printf "%.2f", n / 480e3 / 250 }')× over) |"
+ratio() { awk -v n="$total" -v f="$1" 'BEGIN { printf "%.2f", n / (f * 1e3) / 250 }'; }
+echo "| budget (4 Hz radar) | | | | 250.0 ($(ratio 168)× the budget) | 250.0 ($(ratio 480)× the budget) |"
 echo
 p=$elf/no_panic
 c=$elf/conformance

@@ -9,6 +9,8 @@ for target in thumbv7em-none-eabihf thumbv8m.main-none-eabihf riscv32imac-unknow
   rustup target add "$target" >/dev/null
   cargo build -p radarloc-core --release --target "$target"
 done
+# The DSP convolution (SXTB16/SMLAD) of Armv7E-M.
+cargo build -p radarloc-core --release --target thumbv7em-none-eabihf --features dsp
 
 # Host unit tests, doc tests and the cross-crate suites (the test profile is
 # optimized, with overflow checks on).

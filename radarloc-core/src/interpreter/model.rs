@@ -232,7 +232,7 @@ impl<'g, 'b, const O: usize, const B: usize> Model<'g, 'b, O, B> {
 
     fn check_tensors(&self) -> Result<(), Error> {
         let h = &self.blob.header;
-        if h.tensors.len() % TENSOR_RECORD_BYTES != 0 {
+        if !h.tensors.len().is_multiple_of(TENSOR_RECORD_BYTES) {
             return Err(Error::TensorTable);
         }
         let table = TensorCursor::new(h.tensors, self.blob.payload);
@@ -253,7 +253,7 @@ impl<'g, 'b, const O: usize, const B: usize> Model<'g, 'b, O, B> {
             if usize::from(op) >= ops.len() {
                 return Err(Error::UnexpectedTensor { op, role: code });
             }
-            if r.offset as usize % PAYLOAD_ALIGN != 0 {
+            if !(r.offset as usize).is_multiple_of(PAYLOAD_ALIGN) {
                 return Err(Error::TensorMisaligned { op, role: code });
             }
             let bytes = table

@@ -135,7 +135,7 @@ pub struct LeI32s<'a>(&'a [u8]);
 impl<'a> LeI32s<'a> {
     /// Wraps `bytes` (`None` unless a multiple of 4 long).
     pub const fn new(bytes: &'a [u8]) -> Option<Self> {
-        if bytes.len() % 4 == 0 {
+        if bytes.len().is_multiple_of(4) {
             Some(Self(bytes))
         } else {
             None

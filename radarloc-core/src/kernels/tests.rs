@@ -113,7 +113,7 @@ struct ConvCase {
 
 fn conv_case() -> impl Strategy<Value = ConvCase> {
     (
-        (1usize..4, 0usize..3, 1usize..5),
+        (1usize..4, 0usize..3, 1usize..10),
         (1usize..12, 1usize..40),
         prop_oneof![Just(1usize), Just(3), Just(5), Just(7)],
         1usize..3,
@@ -151,14 +151,22 @@ proptest! {
         let (m, s) = quant(c.seed ^ 0x51, c.cout);
         let win = Window { k, stride: c.stride, pad: c.pad };
         let (oh, ow) = (win.out_size(h), win.out_size(w));
-        let mut out = vec![0i8; c.cout * oh * ow];
         let q = PerChannelQuant { multiplier: LeI32s::new(&m).unwrap(), shift: LeI32s::new(&s).unwrap() };
         let bias_bytes = le(&bias);
-        convolve_s8(
-            &ConvInput { parts: [&parts[0], &parts[1]], h, w },
-            OffsetParams::new(c.zi, c.zo, c.relu), win, &filter, LeI32s::new(&bias_bytes).unwrap(), q,
-            &mut out, Dims::new(c.cout, oh, ow),
-        ).unwrap();
+        // Every schedule against the plain loops.
+        let outs: Vec<Vec<i8>> = [conv::Schedule::Auto, conv::Schedule::Im2col, conv::Schedule::Tiled].iter().map(|&schedule| {
+            let mut out = vec![0i8; c.cout * oh * ow];
+            conv::convolve_s8_with(
+                schedule,
+                &ConvInput { parts: [&parts[0], &parts[1]], h, w },
+                OffsetParams::new(c.zi, c.zo, c.relu), win, &filter, LeI32s::new(&bias_bytes).unwrap(), q,
+                &mut out, Dims::new(c.cout, oh, ow),
+            ).unwrap();
+            out
+        }).collect();
+        prop_assert_eq!(&outs[0], &outs[1]);
+        prop_assert_eq!(&outs[0], &outs[2]);
+        let out = &outs[0];
         let planes: Vec<&[i8]> = parts.iter().flat_map(|p| p.chunks_exact(h * w)).collect();
         for co in 0..c.cout {
             for oy in 0..oh {

@@ -374,7 +374,7 @@ impl ModelConfig {
                 widths
             }
         };
-        if !widths.is_empty() && self.input.width % (1 << (widths.len() - 1)) != 0 {
+        if !widths.is_empty() && !self.input.width.is_multiple_of(1 << (widths.len() - 1)) {
             return Err(crate::Error::InvalidConfig);
         }
         if !all_nonzero_u16(widths) || !all_nonzero_u16(self.head_hidden) {

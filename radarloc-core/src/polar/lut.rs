@@ -286,7 +286,7 @@ impl<'a> PolarLut<'a> {
     pub(crate) fn sample(&self, e: LutEntry, i: usize) -> Option<Sample> {
         let image = IMAGES.get(i)?;
         let v = image_coord_q5(&self.offsets, e, i, image)?;
-        let parity = i32::from(self.grid.width % 2 == 0);
+        let parity = i32::from(self.grid.width.is_multiple_of(2));
         let w1 = i32::from(self.grid.width) - 1;
         let (xh, yh) =
             image.half_coords(2 * i32::from(e.a()) + parity, 2 * i32::from(e.b()) + parity);
@@ -305,7 +305,7 @@ impl<'a> PolarLut<'a> {
 
     /// Which images of `e` are distinct pixels.
     pub(crate) fn distinct(&self, e: LutEntry) -> u8 {
-        let parity = i32::from(self.grid.width % 2 == 0);
+        let parity = i32::from(self.grid.width.is_multiple_of(2));
         distinct_images(2 * i32::from(e.a()) + parity, 2 * i32::from(e.b()) + parity)
     }
 }

@@ -1,16 +1,11 @@
-//! `convolve_s8`: 2-D convolution over the channel concatenation of up to
-//! two CHW inputs, per-channel requantization.
-//!
-//! Output pixels are computed in blocks of [`BLOCK`] int32 accumulators
-//! (a column tile × as many rows as fit); for every tap the span of the tile
-//! whose input column is inside the image is found arithmetically, so the
-//! inner loop is a branch-free multiply-accumulate over contiguous input
-//! (stride one) or strided input. Padding taps contribute nothing, as the
-//! reference defines.
-//!
-//! Control flow depends on the shapes only, never on the data.
+//! The tiled schedule: output pixels are computed in blocks of [`BLOCK`]
+//! int32 accumulators (a column tile × as many rows as fit); for every tap
+//! the span of the tile whose input column is inside the image is found
+//! arithmetically, so the inner loop is a branch-free multiply-accumulate
+//! over contiguous input (stride one) or strided input.
 
-use super::params::{Dims, LeI32s, OffsetParams, PerChannelQuant, Window};
+use super::super::params::Window;
+use super::{Conv, ConvInput};
 use crate::error::Error;
 
 /// Output pixels accumulated at once (1 KiB of stack).
@@ -27,43 +22,6 @@ fn mac_row(accs: &mut [i32], xs: &[i8], stride: usize, w: i32, input_offset: i32
         for (a, &x) in accs.iter_mut().zip(xs.iter().step_by(stride)) {
             *a = a.wrapping_add(w * (i32::from(x) + input_offset));
         }
-    }
-}
-
-/// The (concatenated) input of a convolution: two CHW parts of one
-/// height × width (the second may be empty).
-#[derive(Clone, Copy, Debug)]
-pub struct ConvInput<'a> {
-    /// Parts, channel-concatenated in order.
-    pub parts: [&'a [i8]; 2],
-    /// Rows.
-    pub h: usize,
-    /// Columns.
-    pub w: usize,
-}
-
-impl ConvInput<'_> {
-    /// Total channels (`None` if a part is not a whole number of planes).
-    pub fn channels(&self) -> Option<usize> {
-        let plane = self.h * self.w;
-        if plane == 0 {
-            return None;
-        }
-        let mut c = 0;
-        for p in self.parts {
-            if p.len() % plane != 0 {
-                return None;
-            }
-            c += p.len() / plane;
-        }
-        Some(c)
-    }
-
-    fn planes(&self) -> impl Iterator<Item = &[i8]> {
-        let plane = (self.h * self.w).max(1);
-        self.parts
-            .into_iter()
-            .flat_map(move |p| p.chunks_exact(plane.max(1)))
     }
 }
 
@@ -95,40 +53,22 @@ fn valid_span(
     (lo, hi.max(lo))
 }
 
-/// Convolution, TFLite `Conv2D` int8 semantics with per-channel
-/// quantization: `out[co] = clamp(MBQM(bias[co] + Σ w·(x + input_offset)) +
-/// output_offset)`.
-///
-/// `filter` is `[cout][cin][k][k]`, `bias` and `quant` have `cout` entries,
-/// `out` is `cout × oh × ow` with `oh`, `ow` the window's output sizes.
-#[allow(clippy::too_many_arguments)] // the operand list of CMSIS-NN's arm_convolve_s8
-pub fn convolve_s8(
-    input: &ConvInput<'_>,
-    params: OffsetParams,
-    window: Window,
-    filter: &[i8],
-    bias: LeI32s<'_>,
-    quant: PerChannelQuant<'_>,
-    out: &mut [i8],
-    out_dims: Dims,
-) -> Result<(), Error> {
+/// Runs the tiled schedule on checked operands.
+pub(super) fn convolve(conv: &Conv<'_, '_>, out: &mut [i8]) -> Result<(), Error> {
+    let Conv {
+        input,
+        params,
+        window,
+        out: out_dims,
+        ..
+    } = *conv;
+    let input: &ConvInput<'_> = input;
     let input_offset = params.input_offset;
-    let cin = input.channels().ok_or(Error::OperandShape)?;
     let Window { k, stride, pad } = window;
+    // `Conv::new` checked stride ≥ 1; `max` lets the optimizer see it too
+    // (else `valid_span`'s division keeps a divide-by-zero panic).
+    let stride = stride.max(1);
     let cout = out_dims.c;
-    let taps = cin * k * k;
-    if k == 0
-        || stride == 0
-        || pad >= k
-        || window.out_size(input.h) != out_dims.h
-        || window.out_size(input.w) != out_dims.w
-        || filter.len() != cout * taps
-        || bias.len() != cout
-        || quant.len() != cout
-        || out.len() != out_dims.elems()
-    {
-        return Err(Error::OperandShape);
-    }
     // A pointwise conv is one long row: longer tiles, fewer spans.
     let pointwise = k == 1 && stride == 1 && pad == 0;
     let (ih, iw, oh, ow) = if pointwise {
@@ -149,14 +89,14 @@ pub fn convolve_s8(
     for co in 0..cout {
         // Ranges, not a zip of chunk iterators: an outlined `Zip::new`
         // keeps a division-by-zero panic the optimizer cannot remove.
-        let (Some(out_plane), Some(w_co)) = (
-            out.get_mut(co * plane..(co + 1) * plane),
-            filter.get(co * taps..(co + 1) * taps),
-        ) else {
+        let Some(out_plane) = out.get_mut(co * plane..(co + 1) * plane) else {
             return Err(Error::OperandShape);
         };
-        let b = bias.get(co).ok_or(Error::OperandShape)?;
-        let mq = quant.get(co).ok_or(Error::OperandShape)?;
+        let super::Channel {
+            filter: w_co,
+            bias: b,
+            quant: mq,
+        } = conv.channel(co)?;
         for ox0 in (0..ow).step_by(tile_w) {
             let n = tile_w.min(ow - ox0);
             for oy0 in (0..oh).step_by(rows_per_block) {

@@ -1,0 +1,213 @@
+//! The im2col schedule: the patches of two output pixels are copied once
+//! into two `i8` columns in the filter's (ci, ky, kx) order, a padding tap
+//! holding the input zero point; each pair of output channels is then a
+//! 2 × 2 block of dot products whose four accumulators stay in registers.
+//! Every input value is loaded once per two channels and every weight once
+//! per two pixels, instead of an accumulator load and store per MAC.
+//!
+//! The input offset is folded out of the inner loop, as CMSIS-NN does:
+//! `Σ w·(x + off) = Σ w·x + off·Σ w`, with `off·Σ w` computed once per
+//! channel. A padding tap holds `x = −off`, so it still contributes
+//! `w·(−off + off) = 0`, exactly as the reference's skipped tap.
+//!
+//! This is the layout of CMSIS-NN's `arm_convolve_s8` (im2col columns,
+//! `arm_nn_mat_mult_kernel_s8_s16`); the dot products are [`super::dot`].
+
+use super::super::params::Window;
+use super::dot::dot_2x2;
+use super::{Channel, Conv};
+use crate::error::Error;
+
+/// Taps (`cin·k²`) a column holds: two columns are 1 KiB of stack. MICRO's
+/// largest patch is 432 (3×3 over 48 channels).
+pub(super) const MAX_TAPS: usize = 512;
+
+/// Output channels whose `off·Σ w` fit the stack table (512 B).
+pub(super) const MAX_COUT: usize = 128;
+
+/// Fewest output channels, and fewest taps, for which gathering the
+/// columns pays; below them the tiled schedule was cheaper on the
+/// Cortex-M4 (`scripts/firmware.sh` per-op costs). MICRO's 1-channel
+/// attention output (1×1 over 4 channels) and its first node (3×3 over one
+/// channel: 2.13 M against 2.66 M instructions) stay tiled; its 4-channel
+/// node X^{0,2} takes 9.4 M here against 18.1 M tiled, a dense 3×3 layer
+/// 3.8 M against 13.0 M.
+pub(super) const MIN_COUT: usize = 4;
+/// See [`MIN_COUT`].
+pub(super) const MIN_TAPS: usize = 16;
+
+/// Whether the im2col schedule can run: the patch fits a column, the
+/// channels fit the offset table, and the padding value `−off` is an `i8`.
+pub(super) fn applies(conv: &Conv<'_, '_>) -> bool {
+    conv.taps <= MAX_TAPS && conv.out.c <= MAX_COUT && pad_value(conv).is_some()
+}
+
+/// Whether the im2col schedule can run and pays ([`MIN_COUT`], [`MIN_TAPS`]).
+pub(super) fn pays(conv: &Conv<'_, '_>) -> bool {
+    applies(conv) && conv.out.c >= MIN_COUT && conv.taps >= MIN_TAPS
+}
+
+/// The input value that contributes nothing: the zero point.
+fn pad_value(conv: &Conv<'_, '_>) -> Option<i8> {
+    i8::try_from(conv.params.input_offset.checked_neg()?).ok()
+}
+
+/// Runs the im2col schedule on checked operands.
+pub(super) fn convolve(conv: &Conv<'_, '_>, out: &mut [i8]) -> Result<(), Error> {
+    let taps = conv.taps;
+    let plane = conv.out.plane();
+    let cout = conv.out.c;
+    let zero = pad_value(conv).ok_or(Error::OperandShape)?;
+    // bias + off·Σ w per channel.
+    let mut base = [0i32; MAX_COUT];
+    let base = base.get_mut(..cout).ok_or(Error::OperandShape)?;
+    for (co, b) in base.iter_mut().enumerate() {
+        let Channel { filter, bias, .. } = conv.channel(co)?;
+        let sum = filter
+            .iter()
+            .fold(0i32, |s, &x| s.wrapping_add(i32::from(x)));
+        *b = bias.wrapping_add(sum.wrapping_mul(conv.params.input_offset));
+    }
+    let mut columns = [[0i8; MAX_TAPS]; 2];
+    let [c0, c1] = &mut columns;
+    let (Some(c0), Some(c1)) = (c0.get_mut(..taps), c1.get_mut(..taps)) else {
+        return Err(Error::OperandShape);
+    };
+    for p in (0..plane).step_by(2) {
+        // An odd last pixel computes its column twice and stores it once.
+        let pair = p + 1 < plane;
+        gather(conv, p, zero, c0)?;
+        gather(conv, if pair { p + 1 } else { p }, zero, c1)?;
+        for co in (0..cout).step_by(2) {
+            // An odd last channel likewise runs as its own pair.
+            let co1 = if co + 1 < cout { co + 1 } else { co };
+            let (ch0, ch1) = (conv.channel(co)?, conv.channel(co1)?);
+            let (Some(&b0), Some(&b1)) = (base.get(co), base.get(co1)) else {
+                return Err(Error::OperandShape);
+            };
+            let [s00, s01, s10, s11] = dot_2x2(ch0.filter, ch1.filter, c0, c1);
+            let mut store = |c: usize, px: usize, acc: i32, b: i32, q| {
+                let o = out.get_mut(c * plane + px).ok_or(Error::OperandShape)?;
+                *o = conv.params.requantize(b.wrapping_add(acc), q);
+                Ok::<(), Error>(())
+            };
+            store(co, p, s00, b0, ch0.quant)?;
+            store(co1, p, s10, b1, ch1.quant)?;
+            if pair {
+                store(co, p + 1, s01, b0, ch0.quant)?;
+                store(co1, p + 1, s11, b1, ch1.quant)?;
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Writes output pixel `p`'s patch into `column` (`taps` entries in
+/// (ci, ky, kx) order): the input inside the image, `zero` in padding.
+fn gather(conv: &Conv<'_, '_>, p: usize, zero: i8, column: &mut [i8]) -> Result<(), Error> {
+    let Window { k, stride, pad } = conv.window;
+    let (ih, iw) = (conv.input.h, conv.input.w);
+    let plane_len = (ih * iw).max(1);
+    let ow = conv.out.w.max(1);
+    // Top-left of the patch in padded coordinates.
+    let (y0, x0) = ((p / ow) * stride, (p % ow) * stride);
+    if k == 1 && pad == 0 {
+        // Pointwise: one input value per channel.
+        let at = y0 * iw + x0;
+        let mut taps = column.iter_mut();
+        for part in conv.input.parts {
+            for x in part.iter().skip(at).step_by(plane_len) {
+                let t = taps.next().ok_or(Error::OperandShape)?;
+                *t = *x;
+            }
+        }
+        return Ok(());
+    }
+    // Patch rows [ky_lo, ky_hi) and columns [lo, hi) inside the image: the
+    // rest is padding.
+    let (ky_lo, ky_hi) = inside(y0, k, pad, ih);
+    let (lo, hi) = inside(x0, k, pad, iw);
+    let n = hi - lo;
+    // Start of patch row ky_lo, column lo in a plane.
+    let first = (y0 + ky_lo).saturating_sub(pad) * iw + (x0 + lo).saturating_sub(pad);
+    if n == k && ky_hi - ky_lo == k {
+        // The whole patch is inside (most pixels): rows are array copies.
+        match k {
+            3 => return gather_inside::<3>(conv, first, column),
+            7 => return gather_inside::<7>(conv, first, column),
+            _ => {}
+        }
+    }
+    let mut rows = column.chunks_exact_mut(k.max(1));
+    for part in conv.input.parts {
+        for plane in part.chunks_exact(plane_len) {
+            let mut at = first;
+            for ky in 0..k {
+                let row = rows.next().ok_or(Error::OperandShape)?;
+                if ky < ky_lo || ky >= ky_hi {
+                    row.fill(zero);
+                    continue;
+                }
+                let (Some(dst), Some(src)) = (row.get_mut(lo..hi), plane.get(at..at + n)) else {
+                    return Err(Error::OperandShape);
+                };
+                copy_short(dst, src);
+                if n < k {
+                    for (kx, t) in row.iter_mut().enumerate() {
+                        if kx < lo || kx >= hi {
+                            *t = zero;
+                        }
+                    }
+                }
+                at += iw;
+            }
+        }
+    }
+    Ok(())
+}
+
+/// [`gather`] for a patch of `K × K` that lies inside the image, starting
+/// at `first` in every plane.
+fn gather_inside<const K: usize>(
+    conv: &Conv<'_, '_>,
+    first: usize,
+    column: &mut [i8],
+) -> Result<(), Error> {
+    let iw = conv.input.w;
+    let plane_len = (conv.input.h * iw).max(1);
+    let mut rows = column.as_chunks_mut::<K>().0.iter_mut();
+    for part in conv.input.parts {
+        for plane in part.chunks_exact(plane_len) {
+            let mut at = first;
+            for _ in 0..K {
+                let src = plane.get(at..).and_then(|s| s.first_chunk::<K>());
+                let (Some(row), Some(src)) = (rows.next(), src) else {
+                    return Err(Error::OperandShape);
+                };
+                *row = *src;
+                at += iw;
+            }
+        }
+    }
+    Ok(())
+}
+
+/// `dst.copy_from_slice(src)` for the few bytes of a patch row, as a loop
+/// the optimizer keeps inline (a `memcpy` call costs more than 3 bytes).
+#[inline(always)]
+fn copy_short(dst: &mut [i8], src: &[i8]) {
+    for i in 0..dst.len() {
+        if let (Some(d), Some(&s)) = (dst.get_mut(i), src.get(i)) {
+            *d = s;
+        }
+    }
+}
+
+/// Window positions `[lo, hi)` of a window of `k` starting at padded
+/// coordinate `start` that fall inside `[0, size)` after removing `pad`.
+#[inline(always)]
+fn inside(start: usize, k: usize, pad: usize, size: usize) -> (usize, usize) {
+    let lo = pad.saturating_sub(start).min(k);
+    let hi = (size + pad).saturating_sub(start).min(k).max(lo);
+    (lo, hi)
+}

@@ -1,0 +1,220 @@
+//! `convolve_s8`: 2-D convolution over the channel concatenation of up to
+//! two CHW inputs, per-channel requantization.
+//!
+//! Two schedules compute the same bits (wrapping sums in any order, see the
+//! [kernels](super) docs); [`convolve_s8`] validates the operands once and
+//! picks one:
+//!
+//! - [`im2col`] gathers the patches of two output pixels into two `i16`
+//!   columns and takes 2 × 2 blocks of dot products with register
+//!   accumulators, as CMSIS-NN's `arm_nn_mat_mult_kernel_s8_s16` lays them
+//!   out. Used where a patch fits its columns (`cin·k² ≤`
+//!   [`im2col::MAX_TAPS`]) and the layer is large enough for the gathering
+//!   to pay ([`im2col::MIN_COUT`], [`im2col::MIN_TAPS`]): all but two
+//!   convolutions of MICRO.
+//! - [`tiled`] accumulates blocks of output pixels in memory, one tap at a
+//!   time over contiguous input. No size limit.
+//!
+//! Padding taps contribute nothing, as the reference defines. Control flow
+//! depends on the shapes only, never on the data.
+
+mod dot;
+mod im2col;
+mod tiled;
+
+use super::params::{Dims, LeI32s, OffsetParams, PerChannelQuant, Window};
+use crate::error::Error;
+
+/// The (concatenated) input of a convolution: two CHW parts of one
+/// height × width (the second may be empty).
+#[derive(Clone, Copy, Debug)]
+pub struct ConvInput<'a> {
+    /// Parts, channel-concatenated in order.
+    pub parts: [&'a [i8]; 2],
+    /// Rows.
+    pub h: usize,
+    /// Columns.
+    pub w: usize,
+}
+
+impl ConvInput<'_> {
+    /// Total channels (`None` if a part is not a whole number of planes).
+    pub fn channels(&self) -> Option<usize> {
+        let plane = self.h * self.w;
+        if plane == 0 {
+            return None;
+        }
+        let mut c = 0;
+        for p in self.parts {
+            if p.len() % plane != 0 {
+                return None;
+            }
+            c += p.len() / plane;
+        }
+        Some(c)
+    }
+
+    fn planes(&self) -> impl Iterator<Item = &[i8]> {
+        let plane = (self.h * self.w).max(1);
+        self.parts
+            .into_iter()
+            .flat_map(move |p| p.chunks_exact(plane.max(1)))
+    }
+}
+
+/// A convolution's operands after [`Conv::new`] checked them against each
+/// other: what both schedules read.
+struct Conv<'a, 'b> {
+    input: &'b ConvInput<'a>,
+    params: OffsetParams,
+    window: Window,
+    filter: &'b [i8],
+    bias: LeI32s<'b>,
+    quant: PerChannelQuant<'b>,
+    /// Filter taps per output channel: `cin·k·k`.
+    taps: usize,
+    /// Output dims.
+    out: Dims,
+}
+
+impl<'a, 'b> Conv<'a, 'b> {
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        input: &'b ConvInput<'a>,
+        params: OffsetParams,
+        window: Window,
+        filter: &'b [i8],
+        bias: LeI32s<'b>,
+        quant: PerChannelQuant<'b>,
+        out_len: usize,
+        out: Dims,
+    ) -> Result<Self, Error> {
+        let cin = input.channels().ok_or(Error::OperandShape)?;
+        let Window { k, stride, pad } = window;
+        let taps = cin * k * k;
+        if k == 0
+            || stride == 0
+            || pad >= k
+            || window.out_size(input.h) != out.h
+            || window.out_size(input.w) != out.w
+            || filter.len() != out.c * taps
+            || bias.len() != out.c
+            || quant.len() != out.c
+            || out_len != out.elems()
+        {
+            return Err(Error::OperandShape);
+        }
+        Ok(Self {
+            input,
+            params,
+            window,
+            filter,
+            bias,
+            quant,
+            taps,
+            out,
+        })
+    }
+
+    /// Output channel `co`'s operands.
+    #[inline(always)]
+    fn channel(&self, co: usize) -> Result<Channel<'b>, Error> {
+        Ok(Channel {
+            filter: self
+                .filter
+                .get(co * self.taps..(co + 1) * self.taps)
+                .ok_or(Error::OperandShape)?,
+            bias: self.bias.get(co).ok_or(Error::OperandShape)?,
+            quant: self.quant.get(co).ok_or(Error::OperandShape)?,
+        })
+    }
+}
+
+/// One output channel's operands.
+#[derive(Clone, Copy, Debug)]
+struct Channel<'b> {
+    /// `taps` weights in (ci, ky, kx) order.
+    filter: &'b [i8],
+    /// Bias.
+    bias: i32,
+    /// (multiplier, shift).
+    quant: (i32, i32),
+}
+
+/// Which loop nest computes the convolution.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Schedule {
+    /// [`im2col`] where it pays, else [`tiled`].
+    Auto,
+    /// [`im2col`] wherever it can run (tests compare the schedules).
+    #[cfg_attr(not(test), allow(dead_code))]
+    Im2col,
+    /// Always [`tiled`].
+    #[cfg_attr(not(test), allow(dead_code))]
+    Tiled,
+}
+
+/// Convolution, TFLite `Conv2D` int8 semantics with per-channel
+/// quantization: `out[co] = clamp(MBQM(bias[co] + Σ w·(x + input_offset)) +
+/// output_offset)`.
+///
+/// `filter` is `[cout][cin][k][k]`, `bias` and `quant` have `cout` entries,
+/// `out` is `cout × oh × ow` with `oh`, `ow` the window's output sizes.
+#[allow(clippy::too_many_arguments)] // the operand list of CMSIS-NN's arm_convolve_s8
+pub fn convolve_s8(
+    input: &ConvInput<'_>,
+    params: OffsetParams,
+    window: Window,
+    filter: &[i8],
+    bias: LeI32s<'_>,
+    quant: PerChannelQuant<'_>,
+    out: &mut [i8],
+    out_dims: Dims,
+) -> Result<(), Error> {
+    convolve_s8_with(
+        Schedule::Auto,
+        input,
+        params,
+        window,
+        filter,
+        bias,
+        quant,
+        out,
+        out_dims,
+    )
+}
+
+/// [`convolve_s8`] with a chosen schedule.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn convolve_s8_with(
+    schedule: Schedule,
+    input: &ConvInput<'_>,
+    params: OffsetParams,
+    window: Window,
+    filter: &[i8],
+    bias: LeI32s<'_>,
+    quant: PerChannelQuant<'_>,
+    out: &mut [i8],
+    out_dims: Dims,
+) -> Result<(), Error> {
+    let conv = Conv::new(
+        input,
+        params,
+        window,
+        filter,
+        bias,
+        quant,
+        out.len(),
+        out_dims,
+    )?;
+    let use_im2col = match schedule {
+        Schedule::Auto => im2col::pays(&conv),
+        Schedule::Im2col => im2col::applies(&conv),
+        Schedule::Tiled => false,
+    };
+    if use_im2col {
+        im2col::convolve(&conv, out)
+    } else {
+        tiled::convolve(&conv, out)
+    }
+}
