@@ -62,8 +62,8 @@ impl ConvInput<'_> {
     }
 }
 
-/// A convolution's operands after [`Conv::new`] checked them against each
-/// other: what both schedules read.
+/// A convolution's operands, once [`Conv::checked`] has checked them
+/// against each other: what both schedules read.
 struct Conv<'a, 'b> {
     input: &'b ConvInput<'a>,
     params: OffsetParams,
@@ -71,49 +71,33 @@ struct Conv<'a, 'b> {
     filter: &'b [i8],
     bias: LeI32s<'b>,
     quant: PerChannelQuant<'b>,
-    /// Filter taps per output channel: `cin·k·k`.
+    /// Filter taps per output channel: `cin·k·k` (set by `checked`).
     taps: usize,
     /// Output dims.
     out: Dims,
 }
 
-impl<'a, 'b> Conv<'a, 'b> {
-    #[allow(clippy::too_many_arguments)]
-    fn new(
-        input: &'b ConvInput<'a>,
-        params: OffsetParams,
-        window: Window,
-        filter: &'b [i8],
-        bias: LeI32s<'b>,
-        quant: PerChannelQuant<'b>,
-        out_len: usize,
-        out: Dims,
-    ) -> Result<Self, Error> {
-        let cin = input.channels().ok_or(Error::OperandShape)?;
-        let Window { k, stride, pad } = window;
-        let taps = cin * k * k;
+impl<'b> Conv<'_, 'b> {
+    /// `self` with `taps` set, if the operands agree with each other and
+    /// with an output of `out_len` elements.
+    fn checked(mut self, out_len: usize) -> Result<Self, Error> {
+        let cin = self.input.channels().ok_or(Error::OperandShape)?;
+        let Window { k, stride, pad } = self.window;
+        let out = self.out;
+        self.taps = cin * k * k;
         if k == 0
             || stride == 0
             || pad >= k
-            || window.out_size(input.h) != out.h
-            || window.out_size(input.w) != out.w
-            || filter.len() != out.c * taps
-            || bias.len() != out.c
-            || quant.len() != out.c
+            || self.window.out_size(self.input.h) != out.h
+            || self.window.out_size(self.input.w) != out.w
+            || self.filter.len() != out.c * self.taps
+            || self.bias.len() != out.c
+            || self.quant.len() != out.c
             || out_len != out.elems()
         {
             return Err(Error::OperandShape);
         }
-        Ok(Self {
-            input,
-            params,
-            window,
-            filter,
-            bias,
-            quant,
-            taps,
-            out,
-        })
+        Ok(self)
     }
 
     /// Output channel `co`'s operands.
@@ -197,16 +181,17 @@ pub(crate) fn convolve_s8_with(
     out: &mut [i8],
     out_dims: Dims,
 ) -> Result<(), Error> {
-    let conv = Conv::new(
+    let conv = Conv {
         input,
         params,
         window,
         filter,
         bias,
         quant,
-        out.len(),
-        out_dims,
-    )?;
+        taps: 0,
+        out: out_dims,
+    }
+    .checked(out.len())?;
     let use_im2col = match schedule {
         Schedule::Auto => im2col::pays(&conv),
         Schedule::Im2col => im2col::applies(&conv),
