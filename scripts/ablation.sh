@@ -69,6 +69,7 @@ for v in "${variants[@]}"; do
   dir=$out/$v
   "$R" pack --weights "$dir/weights.safetensors" --calibrate "$data/${train_seqs[0]}" \
     --percentile 99.9 --out "$dir/model.rlm"
+  mkdir -p "$dir/eval"
   "$R" eval --model "$dir/model.rlm" --weights "$dir/weights.safetensors" \
     --data "$data" --seqs "${test_seqs[@]}" --every 5 --out "$dir/eval" | tee "$dir/eval/table.md"
   # Wall time of all epochs (four runs shared two cores).

@@ -9,7 +9,8 @@
 #   bash scripts/lrp-finetune.sh RUN DATASET OUT [EPOCHS]
 #
 # Writes OUT/<arm>/ (checkpoints, train.log with the validation errors per
-# epoch, eval/ on the 5 test traversals) and OUT/table.md.
+# epoch, eval/ on the 5 test traversals) and OUT/table.md; rerunning it
+# keeps the arms that finished.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 run=$1
@@ -25,10 +26,18 @@ cargo build --release -p radarloc-host --features train
 mkdir -p "$out"
 R=$out/radarloc
 cp target/release/radarloc "$R"
-done_epochs=$(grep -o '"epoch": [0-9]*' "$run/state.json" | head -1 | grep -o '[0-9]*$')
+
+epochs_done() {
+  grep -o '"epoch": [0-9]*' "$1/state.json" | head -1 | grep -o '[0-9]*$'
+}
+done_epochs=$(epochs_done "$run")
 
 for a in "${arms[@]}"; do
   dir=$out/$a
+  # A finished arm is kept, so rerunning only does what is left.
+  if [ -f "$dir/state.json" ] && [ "$(epochs_done "$dir")" -ge $((done_epochs + more)) ]; then
+    continue
+  fi
   mkdir -p "$dir"
   cp "$run"/{checkpoint.bpk,optimizer.bpk,state.json} "$dir/"
   # shellcheck disable=SC2086 # the flags are words
@@ -44,6 +53,7 @@ wait
 } >"$out/table.md"
 for a in "${arms[@]}"; do
   dir=$out/$a
+  mkdir -p "$dir/eval"
   "$R" eval --weights "$dir/weights.safetensors" --data "$data" --seqs "${test_seqs[@]}" \
     --every 5 --out "$dir/eval" | tee "$dir/eval/table.md"
   row=$(grep '^| all ' "$dir/eval/table.md" | cut -d'|' -f4-5)
