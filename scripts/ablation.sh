@@ -65,13 +65,23 @@ wait
   echo "| variant | flags | training | float mean | float median | int8 mean | int8 median |"
   echo "| --- | --- | --- | --- | --- | --- | --- |"
 } >"$out/table.md"
-for v in "${variants[@]}"; do
-  dir=$out/$v
+# Packs a trained variant (99.9th-percentile calibration on the first
+# training traversal, as the shipped model) and evaluates float and int8.
+evaluate() {
+  local dir=$out/$1
   "$R" pack --weights "$dir/weights.safetensors" --calibrate "$data/${train_seqs[0]}" \
     --percentile 99.9 --out "$dir/model.rlm"
   mkdir -p "$dir/eval"
   "$R" eval --model "$dir/model.rlm" --weights "$dir/weights.safetensors" \
     --data "$data" --seqs "${test_seqs[@]}" --every 5 --out "$dir/eval" | tee "$dir/eval/table.md"
+}
+
+for v in "${variants[@]}"; do
+  dir=$out/$v
+  # An evaluation newer than the weights is kept.
+  if ! [ "$dir/eval/table.md" -nt "$dir/weights.safetensors" ]; then
+    evaluate "$v"
+  fi
   # Wall time of all epochs (four runs shared two cores).
   secs=$(grep -o '"seconds": [0-9.]*' "$dir/state.json" | awk '{ s += $2 } END { printf "%.0f", s }')
   # The "all" row of eval's table: | all | scans | fm | fmed | im | imed |
