@@ -30,8 +30,8 @@ pub(super) const MAX_COUT: usize = 128;
 /// Cortex-M4 (`scripts/firmware.sh` per-op costs). MICRO's 1-channel
 /// attention output (1×1 over 4 channels) and its first node (3×3 over one
 /// channel: 2.13 M against 2.66 M instructions) stay tiled; its 4-channel
-/// node X^{0,2} takes 9.4 M here against 18.1 M tiled, a dense 3×3 layer
-/// 3.8 M against 13.0 M.
+/// node X^{0,2} takes 9.2 M here against 18.1 M tiled, a dense 3×3 layer
+/// 3.6 M against 13.0 M (im2col figures with the `dsp` feature).
 pub(super) const MIN_COUT: usize = 4;
 /// See [`MIN_COUT`].
 pub(super) const MIN_TAPS: usize = 16;
