@@ -10,6 +10,8 @@
 //! - [`plots`]: error CDFs and trajectories as PNG.
 //! - [`sim`]: the FMCW radar world simulator (Oxford-layout output).
 //! - `train` (feature `train`): the network in burn, the loss, the training loop.
+//! - [`inputs`]: the network's inputs and targets of a sequence (the core's
+//!   front end, cached), and their safetensors export for other trainers.
 //! - [`golden`]: golden vectors (scans, layer checksums, pose bits) for on-target conformance.
 //! - [`localize`]: scans → poses through the no_std core, timed per stage.
 #![warn(missing_docs)]
@@ -18,6 +20,7 @@ pub mod cartesian;
 pub mod eval;
 pub mod frontend;
 pub mod golden;
+pub mod inputs;
 pub mod localize;
 pub mod nn;
 pub mod oxford;

@@ -14,6 +14,7 @@ fn small() -> SimConfig {
         route_km: 1.0,
         traversals: 2,
         scans: Some(12),
+        ..SimConfig::default()
     }
 }
 

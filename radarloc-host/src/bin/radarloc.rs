@@ -89,6 +89,10 @@ enum Command {
         /// Machine-readable JSON.
         #[arg(long)]
         json: bool,
+        /// The lowered graph as JSON (ops, views, tensor names): what the
+        /// PyTorch package builds the network from.
+        #[arg(long, conflicts_with_all = ["json", "summary"])]
+        graph: bool,
     },
     /// Seeded random float weights (He init, non-trivial BatchNorm statistics).
     Init {
@@ -135,6 +139,22 @@ enum Command {
         #[arg(long)]
         dump: Option<PathBuf>,
     },
+    /// Run the f32 reference on exported inputs (`export-inputs`); writes the
+    /// raw outputs `p_norm`, `log_q` (f32 [N, 3]) as safetensors.
+    ForwardFloat {
+        /// Float weights (.safetensors).
+        #[arg(long)]
+        weights: PathBuf,
+        /// An `export-inputs` file.
+        #[arg(long)]
+        inputs: PathBuf,
+        /// Only the first N images.
+        #[arg(long)]
+        limit: Option<usize>,
+        /// Output file.
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// Localize scans with a packed model through the no_std core: poses,
     /// ground truth where the sequence has it, and time per stage.
     Localize {
@@ -174,6 +194,13 @@ enum Command {
         /// Traversals (the first half, rounded up, are training traversals).
         #[arg(long, default_value_t = 10)]
         traversals: usize,
+        /// Validation traversals, appended after the others (the default
+        /// dataset's traversals stay the same).
+        #[arg(long, default_value_t = 0)]
+        validation: usize,
+        /// Further training traversals, appended after the validation ones.
+        #[arg(long, default_value_t = 0)]
+        extra_train: usize,
         /// Scans per traversal (default: one full loop of the route).
         #[arg(long)]
         scans: Option<usize>,
@@ -206,6 +233,22 @@ enum Command {
         /// Folder for the plots and results.json.
         #[arg(long)]
         out: Option<PathBuf>,
+    },
+    /// Write each sequence's network inputs (the core's front end) and pose
+    /// targets as `<OUT>/<sequence>.safetensors`, for the PyTorch trainer.
+    ExportInputs {
+        /// Dataset folder.
+        #[arg(long)]
+        data: PathBuf,
+        /// Sequence folder names under it.
+        #[arg(long, required = true, num_args = 1..)]
+        seqs: Vec<String>,
+        /// Preset whose input grid to use.
+        #[arg(long, default_value = "MICRO")]
+        preset: String,
+        /// Output folder.
+        #[arg(long)]
+        out: PathBuf,
     },
     /// Statistics of raw scans beside the real Oxford figures.
     ScanStats {
@@ -313,7 +356,8 @@ fn main() -> ExitCode {
             model,
             summary,
             json,
-        } => cmd_inspect(preset.as_deref(), model.as_deref(), summary, json),
+            graph,
+        } => cmd_inspect(preset.as_deref(), model.as_deref(), summary, json, graph),
         Command::Init { preset, seed, out } => cmd_init(&preset, seed, &out),
         Command::Pack {
             weights,
@@ -333,6 +377,12 @@ fn main() -> ExitCode {
         Command::RunReference { model, scan, dump } => {
             cmd_run_reference(&model, &scan, dump.as_deref())
         }
+        Command::ForwardFloat {
+            weights,
+            inputs,
+            limit,
+            out,
+        } => cmd_forward_float(&weights, &inputs, limit, &out),
         Command::Localize { model, inputs } => cmd_localize(&model, &inputs),
         Command::Golden { model, scans, out } => cmd_golden(&model, &scans, &out),
         Command::Simulate {
@@ -340,6 +390,8 @@ fn main() -> ExitCode {
             seed,
             route_km,
             traversals,
+            validation,
+            extra_train,
             scans,
             threads,
         } => cmd_simulate(
@@ -347,12 +399,20 @@ fn main() -> ExitCode {
                 seed,
                 route_km,
                 traversals,
+                validation,
+                extra_train,
                 scans,
             },
             &out,
             threads,
         ),
         Command::ScanStats { inputs } => cmd_scan_stats(&inputs),
+        Command::ExportInputs {
+            data,
+            seqs,
+            preset,
+            out,
+        } => cmd_export_inputs(&data, &seqs, &preset, &out),
         Command::Eval {
             model,
             weights,
@@ -523,6 +583,7 @@ fn cmd_inspect(
     model: Option<&Path>,
     summary: bool,
     json: bool,
+    graph: bool,
 ) -> AnyResult<()> {
     let cfg = match (preset, model) {
         (Some(p), _) => find_preset(p)?,
@@ -532,6 +593,11 @@ fn cmd_inspect(
         }
         (None, None) => return Err("give --preset NAME or --model FILE".into()),
     };
+    if graph {
+        let desc = radarloc_host::nn::graph_desc::describe(&cfg);
+        println!("{}", serde_json::to_string_pretty(&desc)?);
+        return Ok(());
+    }
     let i = inspect(&cfg);
     if json {
         println!("{}", serde_json::to_string_pretty(&i)?);
@@ -631,6 +697,31 @@ fn cmd_pack(
         blob.len(),
         cfg.fingerprint()
     );
+    Ok(())
+}
+
+fn cmd_forward_float(
+    weights: &Path,
+    inputs: &Path,
+    limit: Option<usize>,
+    out: &Path,
+) -> AnyResult<()> {
+    let w = Weights::load(weights)?;
+    let name = w.config.clone().ok_or("weights carry no config metadata")?;
+    let model = FloatModel::new(find_preset(&name)?, w)?;
+    let images = radarloc_host::inputs::read_exported_images(inputs)?;
+    let n = limit.unwrap_or(images.len()).min(images.len());
+    let mut res = Weights::default();
+    let (mut p, mut q) = (Vec::with_capacity(3 * n), Vec::with_capacity(3 * n));
+    for image in &images[..n] {
+        let raw = model.forward(image)?;
+        p.extend(raw.p_norm);
+        q.extend(raw.log_q);
+    }
+    res.insert("p_norm", vec![n, 3], p);
+    res.insert("log_q", vec![n, 3], q);
+    res.save(out)?;
+    println!("{}: {n} images", out.display());
     Ok(())
 }
 
@@ -848,6 +939,24 @@ fn cmd_simulate(cfg: &radarloc_host::sim::SimConfig, out: &Path, threads: usize)
         out.display(),
         total as f64 / secs
     );
+    Ok(())
+}
+
+fn cmd_export_inputs(data: &Path, seqs: &[String], preset: &str, out: &Path) -> AnyResult<()> {
+    use radarloc_host::inputs::{export, load_sequence};
+    let cfg = find_preset(preset)?;
+    std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
+    for name in seqs {
+        let dir = data.join(name);
+        let n = Sequence::open(&dir, ScanGeometry::CTS350X)?.len();
+        let bar = progress(n);
+        bar.set_message(name.clone());
+        let d = load_sequence(&dir, &cfg, &|| bar.inc(1))?;
+        bar.finish_and_clear();
+        let path = out.join(format!("{name}.safetensors"));
+        export(&d, &cfg, &path)?;
+        println!("{}: {} scans", path.display(), d.images.len());
+    }
     Ok(())
 }
 

@@ -10,9 +10,11 @@
 //! - [`blob`]: `.rlm` writer and reader.
 //! - [`int_ref`]: the integer reference executor.
 //! - [`inspect`]: per-layer cost table.
+//! - [`graph_desc`]: the lowered graph as JSON, for other training frameworks.
 
 pub mod blob;
 pub mod float_ref;
+pub mod graph_desc;
 pub mod inspect;
 pub mod int_ref;
 pub mod names;

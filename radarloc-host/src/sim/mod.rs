@@ -46,6 +46,11 @@ pub struct SimConfig {
     pub route_km: f64,
     /// Traversals; the first half (rounded up) are training traversals.
     pub traversals: usize,
+    /// Validation traversals appended after `traversals` (so the others
+    /// stay the same traversals whatever this is).
+    pub validation: usize,
+    /// Further training traversals appended after the validation ones.
+    pub extra_train: usize,
     /// Scans per traversal (`None`: one full loop of the route).
     pub scans: Option<usize>,
 }
@@ -56,6 +61,8 @@ impl Default for SimConfig {
             seed: 1,
             route_km: 2.0,
             traversals: 10,
+            validation: 0,
+            extra_train: 0,
             scans: None,
         }
     }
@@ -90,16 +97,25 @@ impl World {
     /// The traversal specs of `cfg`: dataset-style names, splits and weather.
     pub fn traversal_specs(&self, cfg: &SimConfig) -> Vec<TraversalSpec> {
         let train = cfg.traversals.div_ceil(2);
-        (0..cfg.traversals)
+        let val_end = cfg.traversals + cfg.validation;
+        (0..val_end + cfg.extra_train)
             .map(|k| {
                 let (split, i) = if k < train {
                     (Split::Train, k)
-                } else {
+                } else if k < cfg.traversals {
                     (Split::Test, k - train)
+                } else if k < val_end {
+                    (Split::Validation, k - cfg.traversals)
+                } else {
+                    // Continues the base training traversals' weather cycle.
+                    (Split::Train, train + k - val_end)
                 };
                 let condition = match split {
                     Split::Train => [Condition::Sun, Condition::Overcast, Condition::Rain][i % 3],
                     Split::Test => [Condition::Rain, Condition::Sun, Condition::Overcast][i % 3],
+                    Split::Validation => {
+                        [Condition::Overcast, Condition::Rain, Condition::Sun][i % 3]
+                    }
                 };
                 // One traversal a day from 2019-01-10, at a seeded time of day.
                 let seed = self.seed.wrapping_mul(1_000_003).wrapping_add(k as u64 + 1);

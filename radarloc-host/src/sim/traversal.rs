@@ -11,7 +11,7 @@ use super::route::{Motion, Path};
 use super::scene::StaticIndex;
 use super::town::{materials, Town, PAVEMENT, ROAD_HALF_WIDTH};
 
-/// Training or held-out test traversal.
+/// Training, validation or held-out test traversal.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Split {
@@ -19,6 +19,9 @@ pub enum Split {
     Train,
     /// Held out.
     Test,
+    /// Held out from training, used to choose epochs and settings (never
+    /// one of the test traversals).
+    Validation,
 }
 
 /// What a traversal is, as written to `world.json` and `<seq>/sim.json`.
@@ -26,7 +29,7 @@ pub enum Split {
 pub struct TraversalSpec {
     /// Folder name, dataset style (`2019-01-14-12-05-52`).
     pub name: String,
-    /// Train or test.
+    /// Train, validation or test.
     pub split: Split,
     /// Weather.
     pub condition: Condition,

@@ -2,7 +2,8 @@
 //! graph, the paper's geometry-aware loss, data from Oxford-layout
 //! sequences through the core's front end, Adam, checkpoints.
 
-pub mod data;
+/// The training data (moved to [`crate::inputs`], shared with the PyTorch export).
+pub use crate::inputs as data;
 pub mod loss;
 pub mod net;
 pub mod trainer;

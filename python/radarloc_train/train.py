@@ -1,0 +1,357 @@
+"""Training loop: Adam with warm-up and cosine (or step) decay, the
+geometry-aware loss, a checkpoint every epoch (resumable to the bit),
+per-epoch validation in metres and degrees, one progress line per epoch,
+and data-parallel training under `torchrun --nproc-per-node N` (gloo on
+CPU, NCCL on GPUs).
+
+    python -m radarloc_train.train --graph micro.json --inputs out/inputs \\
+        --train SEQ ... --val SEQ --epochs 40 --steps-per-epoch 1000 --out out/torch-micro
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import sys
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+import torch
+import torch.distributed as dist
+from safetensors.torch import save_file
+from torch import nn
+
+from .data import Sequence, alternate_log_q, load_sequence, normalization, pose_errors
+from .graph import RadarLocNet, load_graph
+from .loss import GeometryAwareLoss
+
+
+@dataclass
+class TrainConfig:
+    graph: str
+    inputs: str
+    train: list[str]
+    val: str | None
+    out: str
+    epochs: int = 40
+    steps_per_epoch: int = 1000
+    samples_per_batch: int = 4
+    scans_per_sample: int = 4
+    skip: int = 2
+    lr: float = 1e-3
+    lr_min: float = 1e-5
+    warmup_steps: int = 500
+    schedule: str = "cosine"  # cosine | step
+    step_drop_at: float = 0.8
+    step_factor: float = 0.25
+    weight_decay: float = 0.0
+    geometric: bool = False
+    hemisphere: bool = True
+    rel_log_weight_min: float | None = None
+    seed: int = 1
+    bf16: bool = True
+    val_every: int = 5
+    threads: int = 0
+
+
+@dataclass
+class State:
+    epoch: int = 0
+    step: int = 0
+    train_seconds: float = 0.0
+    history: list[dict] = field(default_factory=list)
+    best_val_mean_m: float | None = None
+    best_epoch: int | None = None
+
+
+class Objective(nn.Module):
+    """Network and loss weights in one module (one optimizer, one DDP wrapper)."""
+
+    def __init__(self, net: RadarLocNet, loss: GeometryAwareLoss):
+        super().__init__()
+        self.net = net
+        self.loss = loss
+
+    def forward(self, images, p, q, q_alt, cfg: TrainConfig):
+        p_hat, q_hat = self.net(images)
+        return self.loss(
+            p_hat.float(),
+            q_hat.float(),
+            p,
+            q,
+            q_alt,
+            cfg.scans_per_sample,
+            cfg.geometric,
+            cfg.hemisphere,
+            cfg.rel_log_weight_min,
+        )
+
+
+def lr_at(cfg: TrainConfig, step: int) -> float:
+    total = cfg.epochs * cfg.steps_per_epoch
+    if step < cfg.warmup_steps:
+        return cfg.lr * (step + 1) / cfg.warmup_steps
+    if cfg.schedule == "step":
+        return cfg.lr * (cfg.step_factor if step >= cfg.step_drop_at * total else 1.0)
+    t = (step - cfg.warmup_steps) / max(1, total - cfg.warmup_steps)
+    return cfg.lr_min + 0.5 * (cfg.lr - cfg.lr_min) * (1.0 + math.cos(math.pi * min(1.0, t)))
+
+
+class Batches:
+    """Seeded sampling of `samples_per_batch` samples of `scans_per_sample`
+    scans `skip` apart, uniformly over every start with room for a sample.
+    Each rank draws from its own stream (seed, rank)."""
+
+    def __init__(self, seqs: list[Sequence], cfg: TrainConfig, mean, std, rank: int):
+        self.seqs = seqs
+        self.cfg = cfg
+        span = (cfg.scans_per_sample - 1) * cfg.skip
+        self.starts = [(si, i) for si, s in enumerate(seqs) for i in range(len(s) - span)]
+        self.mean = mean.astype(np.float64)
+        self.std = std.astype(np.float64)
+        self.rng = np.random.Generator(np.random.PCG64([cfg.seed, rank]))
+        self.alt = [alternate_log_q(s.log_q) for s in seqs]
+
+    def next(self):
+        cfg = self.cfg
+        picks = self.rng.integers(0, len(self.starts), cfg.samples_per_batch)
+        idx = [(self.starts[k][0], self.starts[k][1] + j * cfg.skip) for k in picks for j in range(cfg.scans_per_sample)]
+        img = np.stack([self.seqs[s].images[i] for s, i in idx])
+        p = np.stack([(self.seqs[s].position[i] - self.mean) / self.std for s, i in idx])
+        q = np.stack([self.seqs[s].log_q[i] for s, i in idx])
+        qa = np.stack([self.alt[s][i] for s, i in idx])
+        t = lambda a: torch.from_numpy(a.astype(np.float32))  # noqa: E731
+        images = torch.from_numpy(img).unsqueeze(1).float().div_(255.0)
+        return images, t(p), t(q), t(qa)
+
+
+@torch.no_grad()
+def evaluate(net: RadarLocNet, seq: Sequence, mean, std, every: int = 1, batch: int = 256) -> dict:
+    """fp32, eval-mode BatchNorm: translation and rotation errors on every
+    `every`-th scan of `seq`."""
+    was_training = net.training
+    net.eval()
+    idx = np.arange(0, len(seq), every)
+    ps, qs = [], []
+    for k in range(0, len(idx), batch):
+        sel = idx[k : k + batch]
+        x = torch.from_numpy(seq.images[sel]).unsqueeze(1).float().div_(255.0)
+        p, q = net(x.contiguous(memory_format=torch.channels_last))
+        ps.append(p.double().numpy())
+        qs.append(q.double().numpy())
+    net.train(was_training)
+    p_m = np.concatenate(ps) * std.astype(np.float64) + mean.astype(np.float64)
+    t, r = pose_errors(p_m, np.concatenate(qs), seq.position[idx], seq.log_q[idx])
+    return {
+        "scans": int(len(idx)),
+        "mean_m": float(t.mean()),
+        "median_m": float(np.median(t)),
+        "mean_deg": float(r.mean()),
+        "median_deg": float(np.median(r)),
+    }
+
+
+def export_weights(net: RadarLocNet, mean, std, path: Path, preset: str) -> None:
+    """The documented tensors plus the normalization, metadata `config`."""
+    st = net.documented_state()
+    st[net.desc["translation_mean"]] = torch.from_numpy(np.asarray(mean, np.float32))
+    st[net.desc["translation_std"]] = torch.from_numpy(np.asarray(std, np.float32))
+    tmp = path.with_suffix(".tmp")
+    save_file(st, str(tmp), metadata={"config": preset})
+    os.replace(tmp, path)
+
+
+def save_checkpoint(out: Path, obj: Objective, opt, state: State, batches: Batches, cfg: TrainConfig) -> None:
+    ck = {
+        "model": obj.state_dict(),
+        "optimizer": opt.state_dict(),
+        "state": asdict(state),
+        "rng": batches.rng.bit_generator.state,
+        "torch_rng": torch.get_rng_state(),
+        "config": asdict(cfg),
+    }
+    tmp = out / "checkpoint.pt.tmp"
+    torch.save(ck, tmp)
+    os.replace(tmp, out / "checkpoint.pt")
+
+
+def log(msg: str) -> None:
+    print(msg, flush=True)
+
+
+def run(cfg: TrainConfig, resume: bool = False, max_epochs_this_run: int | None = None) -> State:
+    """Trains per `cfg` (continuing `cfg.out`'s checkpoint with `resume`);
+    stops after `max_epochs_this_run` epochs if given. Returns the state."""
+    world = int(os.environ.get("WORLD_SIZE", "1"))
+    rank = int(os.environ.get("RANK", "0"))
+    if world > 1 and not dist.is_initialized():
+        dist.init_process_group("nccl" if torch.cuda.is_available() else "gloo")
+    if cfg.threads > 0:
+        torch.set_num_threads(cfg.threads)
+    torch.manual_seed(cfg.seed)
+    desc = load_graph(cfg.graph)
+    preset = desc["name"]
+    out = Path(cfg.out)
+    out.mkdir(parents=True, exist_ok=True)
+    train = [load_sequence(cfg.inputs, s) for s in cfg.train]
+    val = load_sequence(cfg.inputs, cfg.val) if cfg.val else None
+    mean, std = normalization(train)
+    net = RadarLocNet(desc).to(memory_format=torch.channels_last)
+    obj = Objective(net, GeometryAwareLoss())
+    opt = torch.optim.Adam(obj.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay)
+    batches = Batches(train, cfg, mean, std, rank)
+    state = State()
+    if resume and (out / "checkpoint.pt").exists():
+        ck = torch.load(out / "checkpoint.pt", weights_only=False)
+        obj.load_state_dict(ck["model"])
+        opt.load_state_dict(ck["optimizer"])
+        state = State(**ck["state"])
+        batches.rng.bit_generator.state = ck["rng"]
+        torch.set_rng_state(ck["torch_rng"])
+        if rank == 0:
+            log(f"resumed {out} at epoch {state.epoch} (step {state.step})")
+    model = nn.parallel.DistributedDataParallel(obj) if world > 1 else obj
+    if rank == 0:
+        (out / "config.json").write_text(json.dumps(asdict(cfg), indent=2))
+        n_params = sum(p.numel() for p in net.parameters())
+        log(
+            f"{preset}: {n_params} parameters, {sum(len(s) for s in train)} training scans in {len(train)} "
+            f"sequences, {world} process(es), batch {cfg.samples_per_batch}×{cfg.scans_per_sample} per process"
+        )
+    epochs_done = 0
+    while state.epoch < cfg.epochs and (max_epochs_this_run is None or epochs_done < max_epochs_this_run):
+        t0 = time.time()
+        losses = []
+        for _ in range(cfg.steps_per_epoch):
+            for g in opt.param_groups:
+                g["lr"] = lr_at(cfg, state.step)
+            images, p, q, qa = batches.next()
+            images = images.contiguous(memory_format=torch.channels_last)
+            with torch.autocast("cpu", dtype=torch.bfloat16, enabled=cfg.bf16):
+                loss = model(images, p, q, qa, cfg)
+            opt.zero_grad(set_to_none=True)
+            loss.backward()
+            opt.step()
+            losses.append(float(loss.detach()))
+            state.step += 1
+        state.epoch += 1
+        epochs_done += 1
+        secs = time.time() - t0
+        state.train_seconds += secs
+        rec = {
+            "epoch": state.epoch,
+            "step": state.step,
+            "loss": float(np.mean(losses)),
+            "lr": lr_at(cfg, state.step - 1),
+            "beta": obj.loss.beta.item(),
+            "gamma": obj.loss.gamma.item(),
+            "beta_rel": obj.loss.beta_rel.item(),
+            "gamma_rel": obj.loss.gamma_rel.item(),
+            "seconds": secs,
+            "images_per_s": cfg.steps_per_epoch * cfg.samples_per_batch * cfg.scans_per_sample * world / secs,
+        }
+        if rank == 0:
+            if val is not None:
+                rec["val"] = evaluate(net, val, mean, std, every=cfg.val_every)
+            state.history.append(rec)
+            export_weights(net, mean, std, out / "weights.safetensors", preset)
+            export_weights(net, mean, std, out / f"epoch-{state.epoch:03}.safetensors", preset)
+            if val is not None and (state.best_val_mean_m is None or rec["val"]["mean_m"] < state.best_val_mean_m):
+                state.best_val_mean_m = rec["val"]["mean_m"]
+                state.best_epoch = state.epoch
+                export_weights(net, mean, std, out / "best.safetensors", preset)
+            save_checkpoint(out, obj, opt, state, batches, cfg)
+            (out / "history.json").write_text(json.dumps(state.history, indent=1))
+            v = rec.get("val")
+            vtxt = (
+                f" | val {v['mean_m']:.2f} m / {v['median_m']:.2f} m, {v['mean_deg']:.2f}° / {v['median_deg']:.2f}°"
+                if v
+                else ""
+            )
+            log(
+                f"epoch {state.epoch:>3}/{cfg.epochs} step {state.step:>7} loss {rec['loss']:+.4f} "
+                f"β {rec['beta']:+.3f} γ {rec['gamma']:+.3f} lr {rec['lr']:.2e} "
+                f"{rec['images_per_s']:.0f} img/s {secs:.0f} s{vtxt}"
+            )
+        if world > 1:
+            dist.barrier()
+    if world > 1:
+        dist.destroy_process_group()
+    return state
+
+
+def parse(argv: list[str] | None = None) -> tuple[TrainConfig, bool]:
+    a = argparse.ArgumentParser(prog="python -m radarloc_train.train", description=__doc__.split("\n\n")[0])
+    a.add_argument("--graph", required=True, help="graph JSON (`radarloc inspect --preset P --graph`) or a preset name")
+    a.add_argument("--inputs", required=True, help="folder of `radarloc export-inputs` files")
+    a.add_argument("--train", nargs="+", required=True, help="training sequence names")
+    a.add_argument("--val", help="validation sequence (never a test traversal)")
+    a.add_argument("--out", required=True, help="checkpoint folder")
+    a.add_argument("--resume", action="store_true", help="continue the checkpoint in --out")
+    d = TrainConfig(graph="", inputs="", train=[], val=None, out="")
+    for f in (
+        "epochs",
+        "steps_per_epoch",
+        "samples_per_batch",
+        "scans_per_sample",
+        "skip",
+        "warmup_steps",
+        "seed",
+        "val_every",
+        "threads",
+    ):
+        a.add_argument("--" + f.replace("_", "-"), type=int, default=getattr(d, f))
+    for f in ("lr", "lr_min", "step_drop_at", "step_factor", "weight_decay"):
+        a.add_argument("--" + f.replace("_", "-"), type=float, default=getattr(d, f))
+    a.add_argument("--rel-log-weight-min", type=float, default=None, help="floor on β_rel, γ_rel")
+    a.add_argument("--schedule", choices=["cosine", "step"], default=d.schedule)
+    a.add_argument("--geometric", action="store_true", help="L_total = L_gp + L_rp (default: L_gp only)")
+    a.add_argument("--no-hemisphere", action="store_true", help="plain L1 on log q (no q/−q choice)")
+    a.add_argument("--fp32", action="store_true", help="no bf16 autocast")
+    ns = a.parse_args(argv)
+    cfg = TrainConfig(
+        graph=ns.graph,
+        inputs=ns.inputs,
+        train=ns.train,
+        val=ns.val,
+        out=ns.out,
+        schedule=ns.schedule,
+        geometric=ns.geometric,
+        hemisphere=not ns.no_hemisphere,
+        bf16=not ns.fp32,
+        rel_log_weight_min=ns.rel_log_weight_min,
+        **{
+            f: getattr(ns, f)
+            for f in (
+                "epochs",
+                "steps_per_epoch",
+                "samples_per_batch",
+                "scans_per_sample",
+                "skip",
+                "warmup_steps",
+                "seed",
+                "val_every",
+                "threads",
+                "lr",
+                "lr_min",
+                "step_drop_at",
+                "step_factor",
+                "weight_decay",
+            )
+        },
+    )
+    return cfg, ns.resume
+
+
+def main(argv: list[str] | None = None) -> int:
+    cfg, resume = parse(argv)
+    run(cfg, resume=resume)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

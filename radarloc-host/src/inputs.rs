@@ -1,0 +1,168 @@
+//! Training data: Oxford-layout sequences turned into the network's input
+//! by the core's front end (exactly what the target computes), cached next
+//! to the sequence, with each scan's global pose from `gps/ins.csv`; and
+//! [`export`] of one sequence as safetensors for trainers outside Rust
+//! (the PyTorch package in `python/`).
+
+use std::path::{Path, PathBuf};
+
+use radarloc_core::model::ModelConfig;
+use radarloc_core::ScanGeometry;
+
+use crate::frontend::model_input;
+use crate::nn::ModelError;
+use crate::oxford::Sequence;
+use crate::pose::Target;
+
+/// One sequence's network inputs and targets.
+#[derive(Clone, Debug)]
+pub struct SequenceData {
+    /// Folder name.
+    pub name: String,
+    /// Cartesian input images (W² bytes each), in time order.
+    pub images: Vec<Vec<u8>>,
+    /// Targets, one per image.
+    pub targets: Vec<Target>,
+    /// Scan timestamps (UNIX µs), one per image.
+    pub timestamps: Vec<i64>,
+}
+
+fn err(dir: &Path, m: impl std::fmt::Display) -> ModelError {
+    ModelError::Config {
+        name: dir.display().to_string(),
+        message: m.to_string(),
+    }
+}
+
+/// The cache file of `dir` for `cfg`'s grid.
+fn cache_path(dir: &Path, cfg: &ModelConfig) -> PathBuf {
+    dir.join(format!(
+        ".radarloc-cache-{}px-{}m.bin",
+        cfg.input.width, cfg.input.resolution_m
+    ))
+}
+
+/// Loads `dir`, converting every scan through the core's front end (or
+/// reading the cache written by an earlier run); `tick` after each scan.
+pub fn load_sequence(
+    dir: &Path,
+    cfg: &ModelConfig,
+    tick: &dyn Fn(),
+) -> Result<SequenceData, ModelError> {
+    let seq = Sequence::open(dir, ScanGeometry::CTS350X).map_err(|e| err(dir, e))?;
+    let stamps: Vec<i64> = seq.scan_timestamps().collect();
+    let targets = stamps
+        .iter()
+        .map(|&ts| seq.pose_at(ts).map(|g| Target::from(&g)))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(|e| err(dir, e))?;
+    let pixels = cfg.input.pixels();
+    let cache = cache_path(dir, cfg);
+    let images = match std::fs::read(&cache) {
+        Ok(bytes) if bytes.len() == pixels * stamps.len() => {
+            bytes.chunks_exact(pixels).map(<[u8]>::to_vec).collect()
+        }
+        _ => {
+            let mut images = Vec::with_capacity(stamps.len());
+            for i in 0..stamps.len() {
+                let scan = seq.read_scan(i).map_err(|e| err(dir, e))?;
+                images.push(model_input(cfg, &scan).map_err(|e| err(dir, e))?);
+                tick();
+            }
+            // A cache that cannot be written only costs the next run time.
+            let _ = std::fs::write(&cache, images.concat());
+            images
+        }
+    };
+    Ok(SequenceData {
+        name: seq.name(),
+        images,
+        targets,
+        timestamps: stamps,
+    })
+}
+
+/// Names of the exported tensors (`radarloc export-inputs`).
+pub mod export_names {
+    /// `u8 [N, W, W]`: Cartesian images, row 0 forward, as the core makes them.
+    pub const IMAGES: &str = "images";
+    /// `f64 [N, 3]`: northing, easting, down (m), from `gps/ins.csv`.
+    pub const POSITION: &str = "position";
+    /// `f64 [N, 3]`: log q of the NED attitude (hemisphere q₀ ≥ 0).
+    pub const LOG_Q: &str = "log_q";
+    /// `i64 [N]`: scan timestamps (UNIX µs).
+    pub const TIMESTAMPS: &str = "timestamps";
+}
+
+/// Writes `data` as safetensors (tensors [`export_names`]; metadata
+/// `sequence`, `width`, `resolution_m`) to `path`.
+pub fn export(
+    data: &SequenceData,
+    cfg: &ModelConfig,
+    path: &Path,
+) -> Result<(), ModelError> {
+    use safetensors::tensor::TensorView;
+    use safetensors::Dtype;
+    let n = data.images.len();
+    let w = usize::from(cfg.input.width);
+    let io = |e: safetensors::SafeTensorError| ModelError::Safetensors {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    };
+    if data.targets.len() != n || data.timestamps.len() != n {
+        return Err(err(path, "images, targets and timestamps differ in count"));
+    }
+    let images = data.images.concat();
+    let position: Vec<u8> = data
+        .targets
+        .iter()
+        .flat_map(|t| t.p)
+        .flat_map(f64::to_le_bytes)
+        .collect();
+    let log_q: Vec<u8> = data
+        .targets
+        .iter()
+        .flat_map(|t| t.log_q)
+        .flat_map(f64::to_le_bytes)
+        .collect();
+    let stamps: Vec<u8> = data.timestamps.iter().flat_map(|t| t.to_le_bytes()).collect();
+    let views = vec![
+        (export_names::IMAGES, TensorView::new(Dtype::U8, vec![n, w, w], &images).map_err(io)?),
+        (export_names::POSITION, TensorView::new(Dtype::F64, vec![n, 3], &position).map_err(io)?),
+        (export_names::LOG_Q, TensorView::new(Dtype::F64, vec![n, 3], &log_q).map_err(io)?),
+        (export_names::TIMESTAMPS, TensorView::new(Dtype::I64, vec![n], &stamps).map_err(io)?),
+    ];
+    let metadata = [
+        ("sequence".to_string(), data.name.clone()),
+        ("width".to_string(), w.to_string()),
+        ("resolution_m".to_string(), cfg.input.resolution_m.to_string()),
+    ]
+    .into_iter()
+    .collect();
+    safetensors::serialize_to_file(views, Some(metadata), path).map_err(io)
+}
+
+/// The images of a file [`export`] wrote: `[N, W, W]` u8 as N images.
+pub fn read_exported_images(path: &Path) -> Result<Vec<Vec<u8>>, ModelError> {
+    let bytes = std::fs::read(path).map_err(|source| ModelError::Io {
+        path: path.display().to_string(),
+        source,
+    })?;
+    let bad = |m: String| ModelError::Safetensors {
+        path: path.display().to_string(),
+        message: m,
+    };
+    let st = safetensors::SafeTensors::deserialize(&bytes).map_err(|e| bad(e.to_string()))?;
+    let view = st
+        .tensor(export_names::IMAGES)
+        .map_err(|e| bad(e.to_string()))?;
+    match (view.dtype(), view.shape()) {
+        (safetensors::Dtype::U8, &[_, h, w]) if h == w && w > 0 => {
+            Ok(view.data().chunks_exact(w * w).map(<[u8]>::to_vec).collect())
+        }
+        (dtype, shape) => Err(bad(format!(
+            "{:?} is {dtype:?} {shape:?}, expected U8 [N, W, W]",
+            export_names::IMAGES
+        ))),
+    }
+}

@@ -1,0 +1,34 @@
+#!/usr/bin/env bash
+# The shipped model's training run in PyTorch (python/radarloc_train), and
+# the L_total arm beside it: two single-thread runs in parallel (on this
+# 2-core machine two 1-thread processes train 1.4x faster in total than one
+# 2-thread process). Resumable: run it again after a stop.
+#
+#   bash scripts/train-torch.sh DATASET INPUTS OUT
+#
+# DATASET is `radarloc simulate --out DATASET --validation 1 --extra-train 5`
+# (the default 5 + 5 traversals, one validation traversal, five more
+# training traversals); INPUTS is where `radarloc export-inputs` writes.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+data=$1
+inputs=$2
+out=$3
+TRAIN="2019-01-10-13-30-44 2019-01-11-13-46-45 2019-01-12-14-02-46 2019-01-13-14-18-47 2019-01-14-14-34-48 2019-01-21-16-26-55 2019-01-22-16-42-56 2019-01-23-16-58-57 2019-01-24-08-14-58 2019-01-25-08-30-59"
+VAL=2019-01-20-16-10-54
+
+cargo build --release -p radarloc-host --bin radarloc
+R=target/release/radarloc
+mkdir -p "$out"
+$R inspect --preset MICRO --graph > "$out/micro.json"
+for s in $TRAIN $VAL; do
+  [ -f "$inputs/$s.safetensors" ] || $R export-inputs --data "$data" --seqs "$s" --out "$inputs"
+done
+
+common=(--graph "$out/micro.json" --inputs "$inputs" --train $TRAIN --val "$VAL"
+        --epochs 40 --steps-per-epoch 1500 --samples-per-batch 4 --scans-per-sample 4 --skip 2
+        --lr 1e-3 --lr-min 1e-5 --warmup-steps 1000 --schedule cosine --threads 1 --resume)
+export PYTHONPATH="$PWD/python${PYTHONPATH:+:$PYTHONPATH}" OMP_NUM_THREADS=1
+python3 -m radarloc_train.train "${common[@]}" --out "$out/gp" > "$out/gp.log" 2>&1 &
+python3 -m radarloc_train.train "${common[@]}" --geometric --rel-log-weight-min 0 --out "$out/total" > "$out/total.log" 2>&1 &
+wait
