@@ -10,6 +10,10 @@ mod geometry;
 #[allow(dead_code)]
 #[path = "src/polar/lut.rs"]
 mod lut;
+// `lut.rs` refers to `super::sdk`.
+#[allow(dead_code)]
+#[path = "src/polar/sdk.rs"]
+mod sdk;
 
 use std::fmt::Write as _;
 
@@ -31,6 +35,7 @@ fn main() {
         "src/error.rs",
         "src/geometry.rs",
         "src/polar/lut.rs",
+        "src/polar/sdk.rs",
     ] {
         println!("cargo:rerun-if-changed={f}");
     }
@@ -50,16 +55,27 @@ fn main() {
             let _ = writeln!(src, "LutEntry([{:#x}, {:#x}]),", e.0[0], e.0[1]);
         }
         let _ = writeln!(src, "];");
+        let _ = writeln!(src, "/// Exceptions of [`{name}`] (two words pairs each).");
         let _ = writeln!(
             src,
-            "/// Built-in table: {width} px × {resolution} m, CTS350-X geometry ({} entries).",
-            lut.len()
+            "static {name}_EXCEPTIONS: [LutEntry; {}] = [",
+            lut.exception_words().len()
+        );
+        for e in lut.exception_words() {
+            let _ = writeln!(src, "LutEntry([{:#x}, {:#x}]),", e.0[0], e.0[1]);
+        }
+        let _ = writeln!(src, "];");
+        let _ = writeln!(
+            src,
+            "/// Built-in table: {width} px × {resolution} m, CTS350-X geometry ({} entries, {} exceptions).",
+            lut.len(),
+            lut.exception_count()
         );
         let _ = writeln!(
             src,
             "pub static {name}: PolarLut<'static> = PolarLut::from_generated(\
              ScanGeometry::CTS350X, CartesianGrid::new({width}, f64::from_bits({:#x})), \
-             ImageOffsets {{ base_q5: {:?}, fix_step: {:?} }}, &{name}_ENTRIES);",
+             ImageOffsets {{ base_q5: {:?}, fix_step: {:?} }}, &{name}_ENTRIES, &{name}_EXCEPTIONS);",
             resolution.to_bits(),
             o.base_q5,
             o.fix_step

@@ -77,6 +77,18 @@ class RadarLocNet(nn.Module):
                 self._names.append((op["index"], "bn", bn["name"]))
             layers.append(m)
         self.layers = nn.ModuleList(layers)
+        self.reset_parameters()
+
+    def reset_parameters(self) -> None:
+        """He-normal (fan-in, ReLU gain) convolutions and linear layers,
+        zero biases, identity BatchNorm: what the burn trainer starts from,
+        and what a ReLU network without BN in its head needs (PyTorch's
+        default uniform init has a sixth of the variance)."""
+        for m in self.modules():
+            if isinstance(m, (nn.Conv2d, nn.Linear)):
+                nn.init.kaiming_normal_(m.weight, mode="fan_in", nonlinearity="relu")
+                if m.bias is not None:
+                    nn.init.zeros_(m.bias)
 
     def forward(self, images: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """`images` `[N, 1, W, W]` = pixel / 255 → (normalized translation

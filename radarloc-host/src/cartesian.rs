@@ -1,8 +1,8 @@
-//! The float reference of the polar→Cartesian front end: f64, one pixel at
-//! a time, written from DESIGN §3 and the Oxford SDK's
-//! `radar_polar_to_cartesian` — deliberately not sharing code with the core.
-
-use std::f64::consts::TAU;
+//! The reference of the polar→Cartesian front end: the Oxford SDK's
+//! `radar_polar_to_cartesian`, one pixel at a time over the whole grid, in
+//! the SDK's own float32 arithmetic (DESIGN §3, `docs/frontend.md`) —
+//! written from the SDK's description, deliberately not sharing code with
+//! the core (which uses symmetry and a fixed-point table).
 
 use radarloc_core::CartesianGrid;
 
@@ -18,26 +18,72 @@ pub enum Sampling {
     Exact,
 }
 
-/// The Cartesian image of `scan` in u8 power units, before rounding.
-pub fn polar_to_cartesian_f64(
+/// numpy's `linspace(−m, m, W, dtype=float32)`: computed in f64, cast.
+fn sdk_coords(grid: &CartesianGrid) -> Vec<f32> {
+    let w = usize::from(grid.width);
+    let r = grid.resolution_m;
+    let m = if w % 2 == 0 {
+        (w as f64 / 2.0 - 0.5) * r
+    } else {
+        (w / 2) as f64 * r
+    };
+    if w == 1 {
+        return vec![0.0];
+    }
+    let step = (m - -m) / (w - 1) as f64;
+    (0..w)
+        .map(|k| if k + 1 == w { m } else { k as f64 * step + -m })
+        .map(|v| v as f32)
+        .collect()
+}
+
+/// The SDK's sample coordinates `(u, v)` of every pixel (row-major),
+/// unrounded, in its float32 arithmetic: `u` in range bins, `v` in rows of
+/// the (crossover-extended, with `crossover`) polar image.
+pub fn sdk_coordinates(scan: &RadarScan, grid: &CartesianGrid, crossover: bool) -> Vec<(f32, f32)> {
+    let g = scan.geometry();
+    // SDK: azimuths = (encoder / size · 2 · π) in f64, cast to float32.
+    let az = |k: u16| -> f32 {
+        let encoder = scan.row(k).map_or(0.0, |r| f64::from(r.encoder));
+        (encoder / f64::from(g.encoder_size) * 2.0 * std::f64::consts::PI) as f32
+    };
+    let (a0, a1) = (az(0), az(1));
+    let step = a1 - a0;
+    let res = g.range_resolution_m as f32;
+    let two_pi = (2.0 * std::f64::consts::PI) as f32;
+    let coords = sdk_coords(grid);
+    let mut out = Vec::with_capacity(coords.len() * coords.len());
+    for &ci in &coords {
+        let x: f32 = -ci; // X = −coords: row 0 looks forward
+        for &y in &coords {
+            let rho = (y * y + x * x).sqrt();
+            let mut theta = (f64::from(y).atan2(f64::from(x))) as f32;
+            if theta < 0.0 {
+                theta += two_pi;
+            }
+            let u = ((rho - res / 2.0) / res).max(0.0);
+            let mut v = (theta - a0) / step;
+            if crossover {
+                v += 1.0;
+            }
+            out.push((u, v));
+        }
+    }
+    out
+}
+
+/// The Cartesian image of `scan` in u8 power units, before rounding: the
+/// SDK's `radar_polar_to_cartesian` ([`sdk_coordinates`]), sampled
+/// bilinearly at the coordinates rounded to 1/32 (OpenCV) or unrounded
+/// (`Exact`).
+pub fn polar_to_cartesian(
     scan: &RadarScan,
     grid: &CartesianGrid,
     crossover: bool,
     sampling: Sampling,
 ) -> Vec<f64> {
-    let g = scan.geometry();
     let rows: Vec<&[u8]> = scan.rows().map(|r| r.power).collect();
     let n = rows.len() as i64;
-    let encoder = |k: u16| scan.row(k).map_or(0.0, |r| f64::from(r.encoder));
-    // SDK: azimuths = encoder·2π/size; θ₀ = azimuths[0], Δθ = azimuths[1] − azimuths[0].
-    let a0 = encoder(0) * TAU / f64::from(g.encoder_size);
-    let a1 = encoder(1) * TAU / f64::from(g.encoder_size);
-    let step = a1 - a0;
-    let rb = g.range_resolution_m;
-    let w = usize::from(grid.width);
-    let r = grid.resolution_m;
-    let c = (w as f64 - 1.0) / 2.0;
-
     // Data row `v` of the (crossover-extended) polar image, or None outside it.
     let row = |v: i64| -> Option<&[u8]> {
         let k = if crossover {
@@ -57,49 +103,46 @@ pub fn polar_to_cartesian_f64(
             _ => 0.0,
         }
     };
-
-    let mut out = Vec::with_capacity(w * w);
-    for i in 0..w {
-        let x = (c - i as f64) * r;
-        for j in 0..w {
-            let y = (j as f64 - c) * r;
-            let rho = (x * x + y * y).sqrt();
-            let mut theta = y.atan2(x);
-            if theta < 0.0 {
-                theta += TAU;
-            }
-            let mut u = (rho - rb / 2.0) / rb;
-            if u < 0.0 {
-                u = 0.0;
-            }
-            let mut v = (theta - a0) / step;
-            if crossover {
-                v += 1.0;
-            }
-            if sampling == Sampling::OpenCv {
-                u = (u * 32.0).round_ties_even() / 32.0;
-                v = (v * 32.0).round_ties_even() / 32.0;
-            }
+    sdk_coordinates(scan, grid, crossover)
+        .into_iter()
+        .map(|(u, v)| {
+            let (u, v) = match sampling {
+                // OpenCV's remap: cvRound(32·x) (half to even), exact in f32.
+                Sampling::OpenCv => (
+                    f64::from((u * 32.0).round_ties_even()) / 32.0,
+                    f64::from((v * 32.0).round_ties_even()) / 32.0,
+                ),
+                Sampling::Exact => (f64::from(u), f64::from(v)),
+            };
             let (u0, v0) = (u.floor(), v.floor());
             let (fu, fv) = (u - u0, v - v0);
             let (u0, v0) = (u0 as i64, v0 as i64);
-            let value = (1.0 - fv) * ((1.0 - fu) * pixel(v0, u0) + fu * pixel(v0, u0 + 1))
-                + fv * ((1.0 - fu) * pixel(v0 + 1, u0) + fu * pixel(v0 + 1, u0 + 1));
-            out.push(value);
-        }
-    }
-    out
+            (1.0 - fv) * ((1.0 - fu) * pixel(v0, u0) + fu * pixel(v0, u0 + 1))
+                + fv * ((1.0 - fu) * pixel(v0 + 1, u0) + fu * pixel(v0 + 1, u0 + 1))
+        })
+        .collect()
 }
 
-/// The reference image rounded to u8 (half away from zero, saturating).
+/// Units in the last place between `32·c` and the nearest 1/32-rounding
+/// boundary (a half-integer of `32·c`), in float32 ULPs of `c`: how close a
+/// coordinate is to rounding the other way.
+pub fn ulps_from_rounding_boundary(c: f32) -> f32 {
+    let scaled = c * 32.0;
+    let boundary = scaled.floor() + 0.5;
+    let ulp = (f32::from_bits(c.abs().to_bits() + 1) - c.abs()) * 32.0;
+    (scaled - boundary).abs() / ulp
+}
+
+/// The reference image rounded to u8 (half to even, as `rint` rounds the
+/// SDK's float output; saturating).
 pub fn polar_to_cartesian_u8(
     scan: &RadarScan,
     grid: &CartesianGrid,
     crossover: bool,
     sampling: Sampling,
 ) -> Vec<u8> {
-    polar_to_cartesian_f64(scan, grid, crossover, sampling)
+    polar_to_cartesian(scan, grid, crossover, sampling)
         .into_iter()
-        .map(|v| v.round().clamp(0.0, 255.0) as u8)
+        .map(|v| v.round_ties_even().clamp(0.0, 255.0) as u8)
         .collect()
 }

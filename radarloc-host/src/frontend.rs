@@ -167,3 +167,102 @@ pub fn model_input(
     let lut = lut_for(*scan.geometry(), cfg.input)?;
     Ok(convert(&lut, scan, true)?.image)
 }
+
+/// One pixel where the core and the SDK differ.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PixelDiff {
+    /// Image row (0 = forward).
+    pub row: usize,
+    /// Image column.
+    pub col: usize,
+    /// The core's value.
+    pub core: u8,
+    /// The SDK's value as u8 (`clip(rint(255·x))`).
+    pub sdk: u8,
+    /// How close the SDK's coordinates (as this machine computes them) sit
+    /// to a 1/32 rounding boundary, in float32 ULPs (the nearer of u and v).
+    pub boundary_ulps: f32,
+}
+
+/// A conversion against the SDK's own float output.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SdkComparison {
+    /// Identical pixels, largest |difference|.
+    pub agreement: Agreement,
+    /// Pixels more than 1 LSB apart.
+    pub over_one_lsb: usize,
+    /// The centre pixel of an odd grid: (core, SDK).
+    pub centre: Option<(u8, u8)>,
+    /// Every pixel more than 1 LSB apart, then the largest others, largest first (at most 20 in all).
+    pub largest: Vec<PixelDiff>,
+}
+
+/// The u8 image of an SDK output: `clip(rint(255·x), 0, 255)`.
+pub fn sdk_to_u8(values: &[f32]) -> Vec<u8> {
+    values
+        .iter()
+        .map(|&x| (255.0 * x).round_ties_even().clamp(0.0, 255.0) as u8)
+        .collect()
+}
+
+/// Reads an SDK output file: `W × W` little-endian float32, row-major.
+pub fn read_sdk_f32(path: &std::path::Path, width: u16) -> Result<Vec<f32>, String> {
+    let bytes = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let expected = 4 * usize::from(width) * usize::from(width);
+    if bytes.len() != expected {
+        return Err(format!(
+            "{}: {} bytes, expected {expected} ({width} × {width} float32)",
+            path.display(),
+            bytes.len()
+        ));
+    }
+    Ok(bytes
+        .chunks_exact(4)
+        .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+        .collect())
+}
+
+/// The core's conversion of `scan` against `sdk`, the SDK's float output
+/// for it on `grid`.
+pub fn compare_with_sdk(
+    scan: &RadarScan,
+    grid: CartesianGrid,
+    crossover: bool,
+    sdk: &[f32],
+) -> Result<SdkComparison, radarloc_core::Error> {
+    let lut = lut_for(*scan.geometry(), grid)?;
+    let core = convert(&lut, scan, crossover)?.image;
+    let sdk = sdk_to_u8(sdk);
+    let w = usize::from(grid.width);
+    let coords = crate::cartesian::sdk_coordinates(scan, &grid, crossover);
+    let mut diffs: Vec<PixelDiff> = core
+        .iter()
+        .zip(&sdk)
+        .enumerate()
+        .filter(|(_, (a, b))| a != b)
+        .map(|(i, (&c, &s))| {
+            let (u, v) = coords.get(i).copied().unwrap_or_default();
+            PixelDiff {
+                row: i / w,
+                col: i % w,
+                core: c,
+                sdk: s,
+                boundary_ulps: crate::cartesian::ulps_from_rounding_boundary(u)
+                    .min(crate::cartesian::ulps_from_rounding_boundary(v)),
+            }
+        })
+        .collect();
+    diffs.sort_by_key(|d| std::cmp::Reverse(d.core.abs_diff(d.sdk)));
+    let over_one_lsb = diffs.iter().filter(|d| d.core.abs_diff(d.sdk) > 1).count();
+    diffs.truncate(over_one_lsb.max(20));
+    let centre = (w % 2 == 1).then(|| {
+        let c = (w / 2) * w + w / 2;
+        (core[c], sdk[c])
+    });
+    Ok(SdkComparison {
+        agreement: Agreement::of(&core, &sdk),
+        over_one_lsb,
+        centre,
+        largest: diffs,
+    })
+}

@@ -34,10 +34,15 @@ fn err(dir: &Path, m: impl std::fmt::Display) -> ModelError {
     }
 }
 
+/// Revision of the front end's output, part of the cache file name: a
+/// change that moves any pixel bumps it, so no stale cache is read.
+/// 2: the SDK's float32 coordinates and float interpolation.
+const FRONTEND_REVISION: u32 = 2;
+
 /// The cache file of `dir` for `cfg`'s grid.
 fn cache_path(dir: &Path, cfg: &ModelConfig) -> PathBuf {
     dir.join(format!(
-        ".radarloc-cache-{}px-{}m.bin",
+        ".radarloc-cache-r{FRONTEND_REVISION}-{}px-{}m.bin",
         cfg.input.width, cfg.input.resolution_m
     ))
 }

@@ -24,7 +24,9 @@ pub fn polar_to_cartesian(
     for &e in lut.entries() {
         let distinct = lut.distinct(e);
         for i in (0..IMAGES.len()).filter(|i| distinct & (1 << i) != 0) {
-            let Some(s) = lut.sample(e, i) else { continue };
+            let Some(s) = lut.sample(e, i, crossover) else {
+                continue;
+            };
             let (lo, hi) = tap_rows(s.row, azimuths, crossover);
             let value = bilinear(
                 lo.and_then(|k| scan.power(k)),

@@ -2,8 +2,9 @@
 //! `radar_polar_to_cartesian` semantics, driven by a fixed-point lookup table
 //! that lives in flash.
 //!
-//! - [`lut`]: the table's encoding (eight-fold symmetric, 8 bytes per entry)
-//!   and its builder, shared with `build.rs`.
+//! - [`lut`]: the table's encoding (eight-fold symmetric, 8 bytes per entry,
+//!   a short exception list) and its builder, shared with `build.rs`.
+//! - `sdk`: the Oxford SDK's float32 coordinate arithmetic the builder follows.
 //! - [`builtin`]: tables generated at compile time for the grids the
 //!   presets use.
 //! - [`polar_to_cartesian`]: a whole scan at once.
@@ -15,10 +16,11 @@ pub mod lut;
 mod report;
 mod rows;
 mod sample;
+mod sdk;
 mod stream;
 
 pub use convert::polar_to_cartesian;
-pub use lut::{LutEntry, PolarLut, COORD_FRAC_BITS};
+pub use lut::{LutEntry, PolarLut, COORD_FRAC_BITS, MAX_LUT_EXCEPTIONS};
 pub use report::{RowSet, TurnReport};
 pub use rows::{AzimuthRow, PolarScan, VALID_FLAG};
 pub use stream::{stream_row_buffer_len, Progress, StreamingConverter};

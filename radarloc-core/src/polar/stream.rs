@@ -5,7 +5,9 @@
 //! crossover, row 0, needed again at the end of the turn) besides the output
 //! image. The table is ordered so that, for each of the eight symmetry
 //! images, the rows entries need never decrease: one cursor per image walks
-//! it once per turn.
+//! it once per turn. The table's few exceptions (the centre pixel of an odd
+//! grid, float32 corner cases) are skipped by the walk and written when
+//! their own second row arrives.
 
 use super::lut::{LutEntry, PolarLut, Sample, IMAGES};
 use super::report::TurnReport;
@@ -179,7 +181,10 @@ impl<'l, 'b> StreamingConverter<'l, 'b> {
             if k == 0 {
                 // Entries between row −1 and row 0: now (zero below row 0)
                 // or, with crossover, at the end of the turn.
-                while let Some((e, s)) = self.next(image, i, t).filter(|(_, s)| s.row < 0) {
+                while let Some((e, s)) = self
+                    .next(image, i, t)
+                    .filter(|(e, s)| s.row < 0 || !self.walks(*e, i))
+                {
                     if !self.crossover {
                         self.write(e, i, &s, k, current);
                     }
@@ -189,8 +194,9 @@ impl<'l, 'b> StreamingConverter<'l, 'b> {
                     *d = t;
                 }
             } else {
-                while let Some((e, s)) =
-                    self.next(image, i, t).filter(|(_, s)| s.row < i32::from(k))
+                while let Some((e, s)) = self
+                    .next(image, i, t)
+                    .filter(|(e, s)| s.row < i32::from(k) || !self.walks(*e, i))
                 {
                     self.write(e, i, &s, k, current);
                     t += 1;
@@ -214,19 +220,56 @@ impl<'l, 'b> StreamingConverter<'l, 'b> {
                 *c = t;
             }
         }
+        self.emit_exceptions(k, current);
+    }
+
+    /// Whether the walk writes image `i` of `e` (a distinct pixel, not an
+    /// exception); the others never hold a cursor back.
+    fn walks(&self, e: LutEntry, i: usize) -> bool {
+        self.lut.distinct(e) & (1 << i) != 0 && !self.lut.is_exception(e, i, self.crossover)
+    }
+
+    /// Writes the exceptions whose second tap row is row `k`.
+    fn emit_exceptions(&mut self, k: u16, current: &[u8]) {
+        let last = self.lut.geometry().azimuths - 1;
+        for x in 0..self.lut.exception_count() {
+            let Some(s) = self
+                .lut
+                .exception(x)
+                .filter(|x| x.applies(self.crossover))
+                .and_then(|x| self.lut.exception_sample(&x))
+            else {
+                continue;
+            };
+            // Between rows r and r + 1: final at r + 1; below row 0 or past the
+            // last row: at row 0 without crossover, else at the end of the turn.
+            let ready = match u16::try_from(s.row) {
+                Ok(r) if r < last => r + 1,
+                Ok(_) => last,
+                Err(_) if self.crossover => last,
+                Err(_) => 0,
+            };
+            if ready == k {
+                self.put(&s, k, current);
+            }
+        }
     }
 
     /// Entry `t` of image `i`'s order and where it samples.
     fn next(&self, image: &super::lut::Image, i: usize, t: usize) -> Option<(LutEntry, Sample)> {
         let e = self.lut.entry_in_order(image, t)?;
-        Some((e, self.lut.sample(e, i)?))
+        Some((e, self.lut.sample(e, i, self.crossover)?))
     }
 
-    /// Writes one pixel if image `i` of `e` is a distinct pixel.
+    /// Writes one pixel if the walk writes image `i` of `e`.
     fn write(&mut self, e: LutEntry, i: usize, s: &Sample, k: u16, current: &[u8]) {
-        if self.lut.distinct(e) & (1 << i) == 0 {
-            return;
+        if self.walks(e, i) {
+            self.put(s, k, current);
         }
+    }
+
+    /// Writes the pixel of `s`, whose taps are rows `k` (`current`), `k − 1` or 0.
+    fn put(&mut self, s: &Sample, k: u16, current: &[u8]) {
         let bins = usize::from(self.lut.geometry().range_bins);
         let (prev, first) = self.rows.split_at_checked(bins).unwrap_or((&[], &[]));
         let row = |idx: u16| -> Option<&[u8]> {

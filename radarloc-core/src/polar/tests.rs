@@ -62,13 +62,71 @@ fn builtin_tables_equal_runtime_built_ones() {
     ] {
         let (storage, len) = build(*lut.geometry(), *lut.grid());
         assert_eq!(&storage[..len], lut.entries());
-        let mut again = vec![LutEntry::ZERO; len];
+        let words = lut.exception_words().len();
+        assert_eq!(&storage[len..len + words], lut.exception_words());
+        let mut again = vec![LutEntry::ZERO; len + words];
         let rebuilt = PolarLut::build(*lut.geometry(), *lut.grid(), &mut again).unwrap();
         assert_eq!(rebuilt.offsets(), lut.offsets());
     }
     assert_eq!(builtin::GRID_256_0_5_BYTES, builtin::GRID_256_0_5.bytes());
     // 8-fold symmetry: a 256² grid needs 128·129/2 entries, not 65536.
     assert_eq!(builtin::GRID_256_0_5.len(), 128 * 129 / 2);
+}
+
+/// Every pixel's table coordinates equal the SDK's float32 coordinates
+/// computed directly for that pixel (no symmetry used).
+#[test]
+fn table_reproduces_the_sdk_coordinates_of_every_pixel() {
+    let g = ScanGeometry::CTS350X;
+    let axes = sdk::SdkAxes::of(&g);
+    let mut exceptions = 0;
+    for (w, r) in [
+        (501u16, 0.25),
+        (512, 0.25),
+        (64, 1.5),
+        (256, 0.5),
+        (333, 0.173),
+        (493, 1.2873),
+        (409, 2.413),
+        (101, 2.0),
+        (3, 7.0),
+        (1, 1.0),
+    ] {
+        let grid = CartesianGrid::new(w, r);
+        let (mut storage, _) = build(g, grid);
+        let lut = PolarLut::build(g, grid, &mut storage).unwrap();
+        exceptions += lut.exception_count();
+        let mut seen = vec![false; grid.pixels()];
+        for crossover in [true, false] {
+            for &e in lut.entries() {
+                for i in (0..8).filter(|i| lut.distinct(e) & (1 << i) != 0) {
+                    let s = lut.sample(e, i, crossover).unwrap();
+                    let (row, col) = (s.index / usize::from(w), s.index % usize::from(w));
+                    let (x, y) = sdk::pixel_xy(&grid, row as u16, col as u16);
+                    let v = axes.azimuth_q5(x, y, crossover) as i32;
+                    let at = std::format!("W={w} r={r} crossover={crossover} px {row},{col}");
+                    assert_eq!((s.row, s.row_frac), (v >> 5, (v & 31) as u32), "{at}");
+                    assert_eq!(f64::from(s.range_q5), axes.range_q5(x, y), "{at}");
+                    seen[s.index] = true;
+                }
+            }
+        }
+        // Pixels left out are beyond the last bin.
+        for (index, _) in seen.iter().enumerate().filter(|(_, s)| !**s) {
+            let (x, y) = sdk::pixel_xy(&grid, (index / usize::from(w)) as u16, (index % usize::from(w)) as u16);
+            assert!(axes.range_q5(x, y) >= f64::from(g.range_bins) * 32.0);
+        }
+        if w % 2 == 1 {
+            // The centre pixel samples θ = π, as the SDK's atan2(+0, −0) does.
+            let c = usize::from(w / 2);
+            let e = lut.entries()[0];
+            let s = lut.sample(e, 0, true).unwrap();
+            assert_eq!(s.index, c * usize::from(w) + c);
+            assert_eq!(s.row, 199, "W={w}");
+        }
+    }
+    // The odd grids' centres plus the float32 corner cases of 493 and 409 px.
+    assert!(exceptions >= 7, "{exceptions}");
 }
 
 #[test]
@@ -90,7 +148,7 @@ fn every_pixel_is_written_exactly_once() {
         for &e in lut.entries() {
             for i in 0..8 {
                 if lut.distinct(e) & (1 << i) != 0 {
-                    hits[lut.sample(e, i).unwrap().index] += 1;
+                    hits[lut.sample(e, i, true).unwrap().index] += 1;
                 }
             }
         }

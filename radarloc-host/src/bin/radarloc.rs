@@ -68,6 +68,11 @@ enum Command {
         /// How the reference samples: as the SDK's OpenCV remap, or exactly.
         #[arg(long, value_enum, default_value_t = SamplingArg::Opencv)]
         sampling: SamplingArg,
+        /// Compare with the dataset SDK's own output for the (one) scan
+        /// instead: `radar_polar_to_cartesian`'s result as W × W
+        /// little-endian float32.
+        #[arg(long)]
+        sdk: Option<PathBuf>,
     },
     /// Print the lookup-table size of a grid.
     Lut {
@@ -349,6 +354,13 @@ fn main() -> ExitCode {
             inputs,
             grid,
             sampling,
+            sdk: Some(sdk),
+        } => cmd_compare_sdk(&inputs, grid, &sdk),
+        Command::CompareReference {
+            inputs,
+            grid,
+            sampling,
+            sdk: None,
         } => cmd_compare(&inputs, grid, sampling),
         Command::Lut { grid } => cmd_lut(grid),
         Command::Inspect {
@@ -554,14 +566,51 @@ fn cmd_compare(inputs: &[PathBuf], args: GridArgs, sampling: SamplingArg) -> Any
     Ok(())
 }
 
+fn cmd_compare_sdk(inputs: &[PathBuf], args: GridArgs, sdk: &Path) -> AnyResult<()> {
+    let paths = scan_paths(inputs)?;
+    let [path] = paths.as_slice() else {
+        return Err(format!("--sdk compares one scan, got {}", paths.len()).into());
+    };
+    let scan = RadarScan::read_png(path, ScanGeometry::CTS350X)?;
+    let values = radarloc_host::frontend::read_sdk_f32(sdk, args.width)?;
+    let c = radarloc_host::frontend::compare_with_sdk(&scan, args.grid(), args.crossover, &values)?;
+    let a = c.agreement;
+    println!(
+        "W={} r={} crossover={} against {}: {} px, {:.4}% identical, max |diff| {} LSB, {} px ({:.4}%) more than 1 LSB off",
+        args.width,
+        args.resolution,
+        args.crossover,
+        sdk.display(),
+        a.pixels,
+        100.0 * a.identical_share(),
+        a.max_abs_diff,
+        c.over_one_lsb,
+        100.0 * c.over_one_lsb as f64 / a.pixels.max(1) as f64
+    );
+    if let Some((core, sdk)) = c.centre {
+        println!("centre pixel: core {core}, SDK {sdk}");
+    }
+    if !c.largest.is_empty() {
+        println!("largest differences (row, col: core vs SDK; SDK coordinate's distance to a 1/32 rounding boundary):");
+        for d in &c.largest {
+            println!(
+                "  {:>4}, {:>4}: {:>3} vs {:>3}  ({:.1} ULP)",
+                d.row, d.col, d.core, d.sdk, d.boundary_ulps
+            );
+        }
+    }
+    Ok(())
+}
+
 fn cmd_lut(args: GridArgs) -> AnyResult<()> {
     let grid = args.grid();
     let lut = lut_for(ScanGeometry::CTS350X, grid)?;
     println!(
-        "W={} r={}: {} entries × 8 B = {} bytes (a full-grid table of the same entries: {} bytes)",
+        "W={} r={}: {} entries × 8 B + {} exceptions × 16 B = {} bytes (a full-grid table of the same entries: {} bytes)",
         grid.width,
         grid.resolution_m,
         lut.len(),
+        lut.exception_count(),
         lut.bytes(),
         grid.pixels() * 8
     );
