@@ -12,7 +12,7 @@ use crate::oxford::RadarScan;
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Sampling {
     /// As the SDK's OpenCV `remap` does: coordinates rounded (half to even)
-    /// to 1/32 pixel before bilinear interpolation.
+    /// to 1/32 pixel, float32 bilinear interpolation.
     OpenCv,
     /// Exact bilinear interpolation at the unrounded coordinates.
     Exact,
@@ -73,9 +73,10 @@ pub fn sdk_coordinates(scan: &RadarScan, grid: &CartesianGrid, crossover: bool) 
 }
 
 /// The Cartesian image of `scan` in u8 power units, before rounding: the
-/// SDK's `radar_polar_to_cartesian` ([`sdk_coordinates`]), sampled
-/// bilinearly at the coordinates rounded to 1/32 (OpenCV) or unrounded
-/// (`Exact`).
+/// SDK's `radar_polar_to_cartesian` ([`sdk_coordinates`]), sampled as
+/// OpenCV's `remap` does (coordinates rounded to 1/32, the float32
+/// bilinear sum of `data / 255` in OpenCV's order, times 255), or exactly
+/// bilinearly at the unrounded coordinates (`Exact`, in f64).
 pub fn polar_to_cartesian(
     scan: &RadarScan,
     grid: &CartesianGrid,
@@ -103,22 +104,32 @@ pub fn polar_to_cartesian(
             _ => 0.0,
         }
     };
+    let pixel32 = |v: i64, u: i64| -> f32 { (pixel(v, u) as f32) / 255.0 };
     sdk_coordinates(scan, grid, crossover)
         .into_iter()
-        .map(|(u, v)| {
-            let (u, v) = match sampling {
-                // OpenCV's remap: cvRound(32·x) (half to even), exact in f32.
-                Sampling::OpenCv => (
-                    f64::from((u * 32.0).round_ties_even()) / 32.0,
-                    f64::from((v * 32.0).round_ties_even()) / 32.0,
-                ),
-                Sampling::Exact => (f64::from(u), f64::from(v)),
-            };
-            let (u0, v0) = (u.floor(), v.floor());
-            let (fu, fv) = (u - u0, v - v0);
-            let (u0, v0) = (u0 as i64, v0 as i64);
-            (1.0 - fv) * ((1.0 - fu) * pixel(v0, u0) + fu * pixel(v0, u0 + 1))
-                + fv * ((1.0 - fu) * pixel(v0 + 1, u0) + fu * pixel(v0 + 1, u0 + 1))
+        .map(|(u, v)| match sampling {
+            Sampling::OpenCv => {
+                // cvRound(32·x) (half to even, exact in f32), then OpenCV's
+                // float bilinear in its order on data / 255.
+                let (uq, vq) = ((u * 32.0).round_ties_even(), (v * 32.0).round_ties_even());
+                let (u0, v0) = ((uq / 32.0).floor(), (vq / 32.0).floor());
+                let (bx, by) = ((uq - 32.0 * u0) / 32.0, (vq - 32.0 * v0) / 32.0);
+                let (ax, ay) = (1.0 - bx, 1.0 - by);
+                let (u0, v0) = (u0 as i64, v0 as i64);
+                let t: f32 = pixel32(v0, u0) * (ay * ax)
+                    + pixel32(v0, u0 + 1) * (ay * bx)
+                    + pixel32(v0 + 1, u0) * (by * ax)
+                    + pixel32(v0 + 1, u0 + 1) * (by * bx);
+                f64::from(255.0 * t)
+            }
+            Sampling::Exact => {
+                let (u, v) = (f64::from(u), f64::from(v));
+                let (u0, v0) = (u.floor(), v.floor());
+                let (fu, fv) = (u - u0, v - v0);
+                let (u0, v0) = (u0 as i64, v0 as i64);
+                (1.0 - fv) * ((1.0 - fu) * pixel(v0, u0) + fu * pixel(v0, u0 + 1))
+                    + fv * ((1.0 - fu) * pixel(v0 + 1, u0) + fu * pixel(v0 + 1, u0 + 1))
+            }
         })
         .collect()
 }

@@ -101,11 +101,7 @@ pub mod export_names {
 
 /// Writes `data` as safetensors (tensors [`export_names`]; metadata
 /// `sequence`, `width`, `resolution_m`) to `path`.
-pub fn export(
-    data: &SequenceData,
-    cfg: &ModelConfig,
-    path: &Path,
-) -> Result<(), ModelError> {
+pub fn export(data: &SequenceData, cfg: &ModelConfig, path: &Path) -> Result<(), ModelError> {
     use safetensors::tensor::TensorView;
     use safetensors::Dtype;
     let n = data.images.len();
@@ -130,17 +126,36 @@ pub fn export(
         .flat_map(|t| t.log_q)
         .flat_map(f64::to_le_bytes)
         .collect();
-    let stamps: Vec<u8> = data.timestamps.iter().flat_map(|t| t.to_le_bytes()).collect();
+    let stamps: Vec<u8> = data
+        .timestamps
+        .iter()
+        .flat_map(|t| t.to_le_bytes())
+        .collect();
     let views = vec![
-        (export_names::IMAGES, TensorView::new(Dtype::U8, vec![n, w, w], &images).map_err(io)?),
-        (export_names::POSITION, TensorView::new(Dtype::F64, vec![n, 3], &position).map_err(io)?),
-        (export_names::LOG_Q, TensorView::new(Dtype::F64, vec![n, 3], &log_q).map_err(io)?),
-        (export_names::TIMESTAMPS, TensorView::new(Dtype::I64, vec![n], &stamps).map_err(io)?),
+        (
+            export_names::IMAGES,
+            TensorView::new(Dtype::U8, vec![n, w, w], &images).map_err(io)?,
+        ),
+        (
+            export_names::POSITION,
+            TensorView::new(Dtype::F64, vec![n, 3], &position).map_err(io)?,
+        ),
+        (
+            export_names::LOG_Q,
+            TensorView::new(Dtype::F64, vec![n, 3], &log_q).map_err(io)?,
+        ),
+        (
+            export_names::TIMESTAMPS,
+            TensorView::new(Dtype::I64, vec![n], &stamps).map_err(io)?,
+        ),
     ];
     let metadata = [
         ("sequence".to_string(), data.name.clone()),
         ("width".to_string(), w.to_string()),
-        ("resolution_m".to_string(), cfg.input.resolution_m.to_string()),
+        (
+            "resolution_m".to_string(),
+            cfg.input.resolution_m.to_string(),
+        ),
     ]
     .into_iter()
     .collect();
@@ -162,9 +177,11 @@ pub fn read_exported_images(path: &Path) -> Result<Vec<Vec<u8>>, ModelError> {
         .tensor(export_names::IMAGES)
         .map_err(|e| bad(e.to_string()))?;
     match (view.dtype(), view.shape()) {
-        (safetensors::Dtype::U8, &[_, h, w]) if h == w && w > 0 => {
-            Ok(view.data().chunks_exact(w * w).map(<[u8]>::to_vec).collect())
-        }
+        (safetensors::Dtype::U8, &[_, h, w]) if h == w && w > 0 => Ok(view
+            .data()
+            .chunks_exact(w * w)
+            .map(<[u8]>::to_vec)
+            .collect()),
         (dtype, shape) => Err(bad(format!(
             "{:?} is {dtype:?} {shape:?}, expected U8 [N, W, W]",
             export_names::IMAGES

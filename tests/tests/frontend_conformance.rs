@@ -1,5 +1,6 @@
-//! Core front end vs the f64 reference, and streaming vs whole-scan, on the
-//! fixture scans (README "Front-end conformance").
+//! Core front end vs the SDK-arithmetic reference (`radarloc_host::cartesian`,
+//! the SDK's float32 computation per pixel), and streaming vs whole-scan, on
+//! the fixture scans (README "Conformance with the SDK").
 
 use radarloc_core::polar::{stream_row_buffer_len, Progress, StreamingConverter};
 use radarloc_core::CartesianGrid;
@@ -23,7 +24,7 @@ const GRIDS: &[(u16, f64)] = &[
 ];
 
 #[test]
-fn core_matches_the_float_reference() {
+fn core_equals_the_sdk_arithmetic_reference() {
     let scans = fixture_scans();
     for &(w, r) in GRIDS {
         let grid = CartesianGrid::new(w, r);
@@ -42,15 +43,15 @@ fn core_matches_the_float_reference() {
                 100.0 * t.identical_share(),
                 t.max_abs_diff
             );
-            assert!(
-                t.max_abs_diff <= 1,
-                "W={w} r={r} crossover={crossover}: max |diff| {}",
+            // Bit for bit: the table is the SDK's coordinates exactly and the
+            // kernel its float arithmetic exactly.
+            assert_eq!(
+                t.identical,
+                t.pixels,
+                "W={w} r={r} crossover={crossover}: {} of {} px differ, max |diff| {}",
+                t.pixels - t.identical,
+                t.pixels,
                 t.max_abs_diff
-            );
-            assert!(
-                t.identical_share() >= 0.99,
-                "W={w} r={r}: only {:.3}% identical",
-                100.0 * t.identical_share()
             );
         }
     }

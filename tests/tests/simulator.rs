@@ -174,6 +174,7 @@ fn committed_fixtures_are_what_the_documented_command_writes() {
         route_km: 2.0,
         traversals: 2,
         scans: Some(4),
+        ..SimConfig::default()
     };
     simulate(&cfg, dir.path(), 2, &|_, _| {}).unwrap();
     let committed = files(&radarloc_tests::fixtures_dir().join("sim"));
@@ -189,4 +190,28 @@ fn committed_fixtures_are_what_the_documented_command_writes() {
             c.0
         );
     }
+}
+
+/// Validation and extra training traversals are appended: the default
+/// traversals stay the same traversals (names, seeds, weather), and the
+/// appended ones are labelled.
+#[test]
+fn appended_traversals_leave_the_others_unchanged() {
+    use radarloc_host::sim::World;
+    let world = World::generate(11, 1.0);
+    let base = world.traversal_specs(&small());
+    let more = world.traversal_specs(&SimConfig {
+        validation: 1,
+        extra_train: 2,
+        ..small()
+    });
+    assert_eq!(more.len(), base.len() + 3);
+    assert_eq!(&more[..base.len()], &base[..]);
+    let splits: Vec<String> = more[base.len()..]
+        .iter()
+        .map(|s| format!("{:?}", s.split))
+        .collect();
+    assert_eq!(splits, ["Validation", "Train", "Train"]);
+    let names: std::collections::BTreeSet<&str> = more.iter().map(|s| s.name.as_str()).collect();
+    assert_eq!(names.len(), more.len(), "names are unique");
 }

@@ -142,7 +142,9 @@ impl LutEntry {
 
     const fn encode(a: u8, b: u8, range_q5: u32, phi_q5: u16, fix: u8, exception: bool) -> Self {
         Self([
-            (range_q5 & RANGE_Q5_MAX) | (a as u32) << 24 | if exception { EXCEPTION_FLAG } else { 0 },
+            (range_q5 & RANGE_Q5_MAX)
+                | (a as u32) << 24
+                | if exception { EXCEPTION_FLAG } else { 0 },
             phi_q5 as u32 | (fix as u32) << 16 | (b as u32) << 24,
         ])
     }
@@ -495,9 +497,7 @@ fn check_monotone(
             };
             let e = table.get(index).ok_or(Error::LutUnrepresentable)?;
             let (p, q) = (2 * i32::from(e.a()) + parity, 2 * i32::from(e.b()) + parity);
-            let excepted = exceptions
-                .iter()
-                .any(|x| x.is(e.a(), e.b(), i, crossover));
+            let excepted = exceptions.iter().any(|x| x.is(e.a(), e.b(), i, crossover));
             if distinct_images(p, q) & (1 << i) == 0 || excepted {
                 continue;
             }
@@ -542,7 +542,11 @@ fn pixel_coords(
 /// How image `i`'s coordinate departs from `base_q5[i] + sᵢ·phi_q5`.
 fn departure(offsets: &ImageOffsets, i: usize, v_q5: f64, phi_q5: i32) -> Result<i32, Error> {
     let image = IMAGES.get(i).ok_or(Error::LutUnrepresentable)?;
-    let base = offsets.base_q5.get(i).copied().ok_or(Error::LutUnrepresentable)?;
+    let base = offsets
+        .base_q5
+        .get(i)
+        .copied()
+        .ok_or(Error::LutUnrepresentable)?;
     Ok(q5_int(v_q5)? - base - image.sign * phi_q5)
 }
 
@@ -623,9 +627,9 @@ pub(crate) fn generate(
     for_each_pixel(geometry, grid, |_, _, p, q, coords| {
         let phi = phi_of(&offsets, p, coords)?;
         let distinct = distinct_images(p, q);
-        for (i, vote) in votes.iter_mut().enumerate() {
+        for (i, (vote, c)) in votes.iter_mut().zip(coords).enumerate() {
             if distinct & (1 << i) != 0 && p != 0 {
-                match departure(&offsets, i, coords[i].1, phi)? {
+                match departure(&offsets, i, c.1, phi)? {
                     1 => vote[0] += 1,
                     -1 => vote[1] += 1,
                     _ => {}
@@ -702,12 +706,10 @@ pub(crate) fn generate(
     })?;
     let capacity = out.len();
     let words = 2 * n_exc;
-    let (table, rest) = out
-        .split_at_mut_checked(len)
-        .ok_or(Error::LutCapacity {
-            needed: len + words,
-            capacity,
-        })?;
+    let (table, rest) = out.split_at_mut_checked(len).ok_or(Error::LutCapacity {
+        needed: len + words,
+        capacity,
+    })?;
     table.sort_unstable_by(|x, y| angle_order(x, y, parity as u32));
     let exceptions = exceptions.get(..n_exc).unwrap_or(&[]);
     check_monotone(&offsets, table, parity, exceptions, true)?;

@@ -36,6 +36,7 @@ pub(crate) fn tap_rows(row: i32, azimuths: u16, crossover: bool) -> (Option<u16>
 }
 
 /// `p / 255` in float32 for every power value (the SDK's `data / 255.`).
+#[allow(clippy::indexing_slicing)] // const evaluation over 0..256: cannot fail at run time
 static POWER: [f32; 256] = {
     let mut t = [0.0f32; 256];
     let mut i = 0;
@@ -62,7 +63,8 @@ pub(crate) fn bilinear(lo: Option<&[u8]>, hi: Option<&[u8]>, sample: &Sample) ->
     let fy = sample.row_frac as f32;
     let tap = |row: Option<&[u8]>, k: usize| -> f32 {
         let p = row.and_then(|r| r.get(k)).copied().unwrap_or(0);
-        POWER[usize::from(p)]
+        // A u8 indexes 256 entries: in bounds.
+        POWER.get(usize::from(p)).copied().unwrap_or(0.0)
     };
     let (bx, by) = (fx * (1.0 / 32.0), fy * (1.0 / 32.0));
     let (ax, ay) = (1.0 - bx, 1.0 - by);

@@ -113,7 +113,11 @@ fn table_reproduces_the_sdk_coordinates_of_every_pixel() {
         }
         // Pixels left out are beyond the last bin.
         for (index, _) in seen.iter().enumerate().filter(|(_, s)| !**s) {
-            let (x, y) = sdk::pixel_xy(&grid, (index / usize::from(w)) as u16, (index % usize::from(w)) as u16);
+            let (x, y) = sdk::pixel_xy(
+                &grid,
+                (index / usize::from(w)) as u16,
+                (index % usize::from(w)) as u16,
+            );
             assert!(axes.range_q5(x, y) >= f64::from(g.range_bins) * 32.0);
         }
         if w % 2 == 1 {

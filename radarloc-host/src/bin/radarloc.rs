@@ -71,7 +71,7 @@ enum Command {
         /// Compare with the dataset SDK's own output for the (one) scan
         /// instead: `radar_polar_to_cartesian`'s result as W × W
         /// little-endian float32.
-        #[arg(long)]
+        #[arg(long, conflicts_with = "sampling")]
         sdk: Option<PathBuf>,
     },
     /// Print the lookup-table size of a grid.
@@ -353,7 +353,7 @@ fn main() -> ExitCode {
         Command::CompareReference {
             inputs,
             grid,
-            sampling,
+            sampling: _,
             sdk: Some(sdk),
         } => cmd_compare_sdk(&inputs, grid, &sdk),
         Command::CompareReference {

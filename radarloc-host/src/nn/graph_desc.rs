@@ -15,8 +15,8 @@ use radarloc_core::model::graph::{BufferKind, Op, OpKind, Tag, View};
 use radarloc_core::model::{Encoder, ModelConfig};
 use serde::Serialize;
 
-use super::inspect::tag_name;
 use super::host_graph;
+use super::inspect::tag_name;
 use super::names::{op_tensors, BN_EPS, TRANSLATION_MEAN, TRANSLATION_STD};
 
 /// Format version of the description.
@@ -207,7 +207,8 @@ pub struct GraphDesc {
 
 fn op_desc(index: usize, op: &Op, resnet: bool, output_buffer: bool) -> OpDesc {
     let t = op_tensors(op, resnet);
-    let tensor = |x: Option<(String, Vec<usize>)>| x.map(|(name, shape)| TensorDesc { name, shape });
+    let tensor =
+        |x: Option<(String, Vec<usize>)>| x.map(|(name, shape)| TensorDesc { name, shape });
     OpDesc {
         index,
         name: tag_name(op.tag),
@@ -222,7 +223,9 @@ fn op_desc(index: usize, op: &Op, resnet: bool, output_buffer: bool) -> OpDesc {
         tensors: OpTensorsDesc {
             weight: tensor(t.weight),
             bias: tensor(t.bias),
-            batch_norm: t.bn.map(|(name, channels)| BatchNormDesc { name, channels }),
+            batch_norm: t
+                .bn
+                .map(|(name, channels)| BatchNormDesc { name, channels }),
         },
         head_output: match (output_buffer, op.tag) {
             (false, _) => None,
