@@ -21,6 +21,15 @@ cargo test --workspace
 # falls and which resumes exactly from its checkpoint.
 cargo test -p radarloc-host --features train --lib train
 
+# The PyTorch training path (python/radarloc_train, versions pinned in
+# python/pyproject.toml): forward ≡ the host f32 reference within 1e-4 on
+# all four MICRO presets, a short run whose weights `radarloc pack` takes,
+# resume bit for bit, and a two-process torchrun (gloo) run.
+python3 -m pip install --quiet --disable-pip-version-check ./python
+cargo build --release -p radarloc-host --bin radarloc
+RADARLOC="$PWD/target/release/radarloc" OMP_NUM_THREADS=1 \
+  python3 -m unittest discover -s python/tests -v
+
 # The C API: header current (cbindgen), static library, a C program built
 # with gcc against both.
 bash scripts/capi.sh

@@ -214,7 +214,8 @@ def run(cfg: TrainConfig, resume: bool = False, max_epochs_this_run: int | None 
         torch.set_rng_state(ck["torch_rng"])
         if rank == 0:
             log(f"resumed {out} at epoch {state.epoch} (step {state.step})")
-    model = nn.parallel.DistributedDataParallel(obj) if world > 1 else obj
+    # L_gp alone leaves β_rel, γ_rel without gradients.
+    model = nn.parallel.DistributedDataParallel(obj, find_unused_parameters=not cfg.geometric) if world > 1 else obj
     if rank == 0:
         (out / "config.json").write_text(json.dumps(asdict(cfg), indent=2))
         n_params = sum(p.numel() for p in net.parameters())

@@ -286,7 +286,7 @@ impl<'a> PolarLut<'a> {
     /// let grid = CartesianGrid::new(64, 1.0);
     /// let mut storage = [LutEntry::ZERO; PolarLut::capacity_for(&CartesianGrid::new(64, 1.0))];
     /// let lut = PolarLut::build(ScanGeometry::CTS350X, grid, &mut storage)?;
-    /// assert_eq!(lut.bytes(), lut.len() * 8);
+    /// assert_eq!(lut.bytes(), lut.len() * 8 + lut.exception_count() * 16);
     /// # Ok::<(), radarloc_core::Error>(())
     /// ```
     pub fn build(

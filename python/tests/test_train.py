@@ -1,0 +1,186 @@
+"""Conformance of the PyTorch training path with the Rust side.
+
+- forward ≡ the host f32 reference (`radarloc forward-float`) within 1e-4
+  on exported weights, for every MICRO preset the graph description covers;
+- a short training run exports weights that `radarloc pack` takes;
+- resuming from a checkpoint continues bit for bit;
+- a two-process `torchrun` (gloo) run trains and exports.
+
+Needs the `radarloc` binary: `$RADARLOC`, else `target/release/radarloc`.
+Run: `python -m unittest discover -s python/tests -v`.
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import tempfile
+import unittest
+from pathlib import Path
+
+import numpy as np
+import torch
+from safetensors.torch import load_file
+
+ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT / "python"))
+
+from radarloc_train.graph import RadarLocNet, load_graph  # noqa: E402
+from radarloc_train.train import TrainConfig, export_weights, run  # noqa: E402
+
+RADARLOC = os.environ.get("RADARLOC", str(ROOT / "target" / "release" / "radarloc"))
+SEQS = ["2019-01-10-13-30-44", "2019-01-11-13-46-45"]
+
+
+def radarloc(*args: str) -> str:
+    return subprocess.run([RADARLOC, *args], check=True, capture_output=True, text=True).stdout
+
+
+class Fixture:
+    """Graph JSON and exported fixture inputs, made once."""
+
+    dir: Path | None = None
+
+    @classmethod
+    def get(cls) -> Path:
+        if cls.dir is None:
+            cls.dir = Path(tempfile.mkdtemp(prefix="radarloc-py-"))
+            for preset in ("MICRO", "MICRO-UNET", "MICRO-NOATT", "MICRO-RESNET"):
+                (cls.dir / f"{preset}.json").write_text(radarloc("inspect", "--preset", preset, "--graph"))
+            radarloc("export-inputs", "--data", str(ROOT / "fixtures" / "sim"), "--seqs", *SEQS, "--out", str(cls.dir / "inputs"))
+        return cls.dir
+
+
+def randomize(net: RadarLocNet, seed: int) -> None:
+    """Non-trivial BatchNorm statistics and affine parameters, so that an
+    eval-mode mistake (or a wrong BN placement) shows."""
+    g = torch.Generator().manual_seed(seed)
+    with torch.no_grad():
+        for m in net.modules():
+            if isinstance(m, torch.nn.BatchNorm2d):
+                n = m.num_features
+                m.weight.copy_(0.5 + torch.rand(n, generator=g))
+                m.bias.copy_(0.1 * torch.randn(n, generator=g))
+                m.running_mean.copy_(0.1 * torch.randn(n, generator=g))
+                m.running_var.copy_(0.5 + 1.5 * torch.rand(n, generator=g))
+
+
+class ForwardConformance(unittest.TestCase):
+    def test_forward_equals_the_float_reference(self):
+        d = Fixture.get()
+        images = load_file(str(d / "inputs" / f"{SEQS[0]}.safetensors"))["images"]
+        x = images.float().unsqueeze(1) / 255.0
+        for k, preset in enumerate(("MICRO", "MICRO-UNET", "MICRO-NOATT", "MICRO-RESNET")):
+            with self.subTest(preset=preset):
+                torch.manual_seed(k)
+                net = RadarLocNet(load_graph(d / f"{preset}.json"))
+                randomize(net, k)
+                net.eval()
+                w = d / f"{preset}.safetensors"
+                export_weights(net, np.zeros(3, np.float32), np.ones(3, np.float32), w, preset)
+                out = d / f"{preset}-ref.safetensors"
+                radarloc("forward-float", "--weights", str(w), "--inputs", str(d / "inputs" / f"{SEQS[0]}.safetensors"), "--out", str(out))
+                ref = load_file(str(out))
+                with torch.no_grad():
+                    p, q = net(x)
+                dp = (p - ref["p_norm"]).abs().max().item()
+                dq = (q - ref["log_q"]).abs().max().item()
+                print(f"{preset}: max |Δ| p {dp:.2e}, log q {dq:.2e}")
+                self.assertLess(dp, 1e-4)
+                self.assertLess(dq, 1e-4)
+                # The outputs are not trivially equal (e.g. all zero).
+                self.assertGreater(p.abs().max().item(), 1e-3)
+
+    def test_shipped_weights_load_and_match(self):
+        d = Fixture.get()
+        shipped = ROOT / "fixtures" / "models" / "micro.safetensors"
+        net = RadarLocNet(load_graph(d / "MICRO.json")).eval()
+        net.load_documented_state(load_file(str(shipped)))
+        out = d / "shipped-ref.safetensors"
+        inputs = d / "inputs" / f"{SEQS[1]}.safetensors"
+        radarloc("forward-float", "--weights", str(shipped), "--inputs", str(inputs), "--out", str(out))
+        ref = load_file(str(out))
+        x = load_file(str(inputs))["images"].float().unsqueeze(1) / 255.0
+        with torch.no_grad():
+            p, q = net(x)
+        self.assertLess((p - ref["p_norm"]).abs().max().item(), 1e-4)
+        self.assertLess((q - ref["log_q"]).abs().max().item(), 1e-4)
+
+
+def small_config(out: Path, epochs: int = 2, **kw) -> TrainConfig:
+    d = Fixture.get()
+    base = dict(
+        graph=str(d / "MICRO.json"),
+        inputs=str(d / "inputs"),
+        train=SEQS,
+        val=SEQS[1],
+        out=str(out),
+        epochs=epochs,
+        steps_per_epoch=3,
+        samples_per_batch=2,
+        scans_per_sample=2,
+        skip=1,
+        warmup_steps=2,
+        val_every=1,
+        bf16=False,
+        threads=1,
+        geometric=True,
+        rel_log_weight_min=0.0,
+    )
+    base.update(kw)
+    return TrainConfig(**base)
+
+
+class Training(unittest.TestCase):
+    def test_short_run_exports_packable_weights(self):
+        with tempfile.TemporaryDirectory() as t:
+            out = Path(t) / "run"
+            state = run(small_config(out))
+            self.assertEqual(state.epoch, 2)
+            self.assertTrue(all(np.isfinite(h["loss"]) for h in state.history))
+            self.assertIn("val", state.history[-1])
+            blob = Path(t) / "m.rlm"
+            radarloc("pack", "--weights", str(out / "weights.safetensors"), "--calibrate", str(ROOT / "fixtures" / "sim" / SEQS[0]), "--out", str(blob))
+            self.assertGreater(blob.stat().st_size, 100_000)
+
+    def test_resume_continues_bit_for_bit(self):
+        with tempfile.TemporaryDirectory() as t:
+            whole, split = Path(t) / "whole", Path(t) / "split"
+            run(small_config(whole, epochs=3))
+            run(small_config(split, epochs=3), max_epochs_this_run=1)
+            run(small_config(split, epochs=3), resume=True)
+            a = load_file(str(whole / "weights.safetensors"))
+            b = load_file(str(split / "weights.safetensors"))
+            self.assertEqual(sorted(a), sorted(b))
+            for k in a:
+                self.assertTrue(torch.equal(a[k], b[k]), k)
+            # And training moved the weights at all.
+            first = load_file(str(whole / "epoch-001.safetensors"))
+            self.assertFalse(all(torch.equal(first[k], a[k]) for k in a))
+
+
+class DataParallel(unittest.TestCase):
+    def test_two_process_gloo_run(self):
+        d = Fixture.get()
+        with tempfile.TemporaryDirectory() as t:
+            out = Path(t) / "ddp"
+            env = dict(os.environ, OMP_NUM_THREADS="1", PYTHONPATH=str(ROOT / "python"))
+            cmd = [
+                sys.executable, "-m", "torch.distributed.run", "--standalone", "--nproc-per-node", "2",
+                "-m", "radarloc_train.train",
+                "--graph", str(d / "MICRO.json"), "--inputs", str(d / "inputs"),
+                "--train", *SEQS, "--val", SEQS[1], "--out", str(out),
+                "--epochs", "2", "--steps-per-epoch", "3", "--samples-per-batch", "2",
+                "--scans-per-sample", "2", "--skip", "1", "--warmup-steps", "2", "--fp32", "--threads", "1",
+            ]
+            r = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=600)
+            self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
+            self.assertIn("2 process(es)", r.stdout)
+            self.assertIn("epoch   2/2", r.stdout)
+            w = load_file(str(out / "weights.safetensors"))
+            self.assertTrue(all(torch.isfinite(v).all() for v in w.values()))
+
+
+if __name__ == "__main__":
+    unittest.main()
