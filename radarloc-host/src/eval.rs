@@ -3,8 +3,10 @@
 //! 2·acos|⟨q, q̂⟩|), for the float model (host f32 reference) and the int8
 //! model (the no_std core, front end included).
 
+use radarloc_core::model::ModelConfig;
 use radarloc_core::ScanGeometry;
 
+use crate::baseline::NearestNeighbour;
 use crate::frontend::model_input;
 use crate::localize::Localize;
 use crate::nn::float_ref::FloatModel;
@@ -93,20 +95,33 @@ impl Summary {
     }
 }
 
-/// Results of one sequence: float and int8, each if its model was given.
-pub type SequenceResults = (Option<Vec<ScanResult>>, Option<Vec<ScanResult>>);
+/// Results of one sequence, each if its model was given.
+#[derive(Clone, Debug, Default)]
+pub struct SequenceResults {
+    /// The float model (f32 reference).
+    pub float: Option<Vec<ScanResult>>,
+    /// The int8 model through the no_std core.
+    pub int8: Option<Vec<ScanResult>>,
+    /// The raw-pixel nearest-neighbour baseline.
+    pub nn: Option<Vec<ScanResult>>,
+}
 
-/// Runs the float model (f32 reference on the core's front-end image)
-/// and/or the int8 model (the no_std core from the polar scan) on every scan
-/// of `seq`, reading each scan once; `tick` after each scan.
+/// The raw-pixel nearest-neighbour baseline on the input grid of `cfg`.
+pub type Baseline<'a> = (&'a NearestNeighbour, ModelConfig);
+
+/// Runs the float model (f32 reference on the core's front-end image), the
+/// int8 model (the no_std core from the polar scan) and/or the
+/// nearest-neighbour baseline on every scan of `seq`, reading each scan
+/// once; `tick` after each scan.
 pub fn eval_sequence(
     float: Option<&FloatModel>,
     mut int8: Option<&mut dyn Localize>,
+    nn: Option<Baseline<'_>>,
     seq: &Sequence,
     tick: &dyn Fn(),
 ) -> Result<SequenceResults, Box<dyn std::error::Error>> {
     let normalization = float.map(|m| m.weights().normalization());
-    let (mut fs, mut qs) = (Vec::new(), Vec::new());
+    let (mut fs, mut qs, mut ns) = (Vec::new(), Vec::new(), Vec::new());
     for (i, ts) in seq.scan_timestamps().enumerate() {
         let scan: RadarScan = seq.read_scan(i)?;
         let truth = Target::from(&seq.pose_at(ts)?);
@@ -122,13 +137,50 @@ pub fn eval_sequence(
         if let Some(loc) = int8.as_deref_mut() {
             qs.push(ScanResult::of_pose(truth, &loc.localize(&scan)?.pose));
         }
+        if let Some((db, cfg)) = &nn {
+            let found = db
+                .query(&model_input(cfg, &scan)?)
+                .ok_or("the nearest-neighbour database is empty or of another grid")?;
+            ns.push(ScanResult::new(truth, found.0.p, exp_quaternion(found.0.log_q)));
+        }
         tick();
     }
-    Ok((float.map(|_| fs), int8.map(|_| qs)))
+    Ok(SequenceResults {
+        float: float.map(|_| fs),
+        int8: int8.map(|_| qs),
+        nn: nn.map(|_| ns),
+    })
 }
 
-/// The paper-style table: one row per sequence, float and int8 side by side.
-pub fn table(rows: &[(String, Option<Summary>, Option<Summary>)]) -> String {
+/// One row of the paper-style table.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct Row {
+    /// Sequence name (or "all").
+    pub sequence: String,
+    /// Float model.
+    pub float: Option<Summary>,
+    /// int8 model.
+    pub int8: Option<Summary>,
+    /// Nearest-neighbour baseline.
+    pub nn: Option<Summary>,
+}
+
+impl Row {
+    /// The row of `results`.
+    pub fn of(sequence: impl Into<String>, results: &SequenceResults) -> Self {
+        let s = |r: &Option<Vec<ScanResult>>| r.as_deref().filter(|v| !v.is_empty()).map(Summary::of);
+        Self {
+            sequence: sequence.into(),
+            float: s(&results.float),
+            int8: s(&results.int8),
+            nn: s(&results.nn),
+        }
+    }
+}
+
+/// The paper-style table: one row per sequence, float, int8 and (when
+/// given) the nearest-neighbour baseline side by side.
+pub fn table(rows: &[Row]) -> String {
     let cell = |s: &Option<Summary>, mean: bool| {
         s.map_or("–".to_string(), |s| {
             if mean {
@@ -138,16 +190,30 @@ pub fn table(rows: &[(String, Option<Summary>, Option<Summary>)]) -> String {
             }
         })
     };
-    let mut t = String::from("| sequence | scans | float mean | float median | int8 mean | int8 median |\n| --- | --- | --- | --- | --- | --- |\n");
-    for (name, f, q) in rows {
-        let scans = f.or(*q).map_or(0, |s| s.scans);
+    let with_nn = rows.iter().any(|r| r.nn.is_some());
+    let mut t = String::from("| sequence | scans | float mean | float median | int8 mean | int8 median |");
+    if with_nn {
+        t.push_str(" NN baseline mean | NN baseline median |");
+    }
+    t.push_str("\n| --- | --- | --- | --- | --- | --- |");
+    if with_nn {
+        t.push_str(" --- | --- |");
+    }
+    t.push('\n');
+    for r in rows {
+        let scans = r.float.or(r.int8).or(r.nn).map_or(0, |s| s.scans);
         t.push_str(&format!(
-            "| {name} | {scans} | {} | {} | {} | {} |\n",
-            cell(f, true),
-            cell(f, false),
-            cell(q, true),
-            cell(q, false)
+            "| {} | {scans} | {} | {} | {} | {} |",
+            r.sequence,
+            cell(&r.float, true),
+            cell(&r.float, false),
+            cell(&r.int8, true),
+            cell(&r.int8, false)
         ));
+        if with_nn {
+            t.push_str(&format!(" {} | {} |", cell(&r.nn, true), cell(&r.nn, false)));
+        }
+        t.push('\n');
     }
     t
 }

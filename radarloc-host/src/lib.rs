@@ -6,6 +6,7 @@
 //! - [`frontend`]: conversion through the core, and comparison with the reference.
 //! - [`nn`]: the float and integer references, PTQ and the blob writer.
 //! - [`pose`]: pose targets (normalized translation, log q) and error measures.
+//! - [`baseline`]: the raw-pixel nearest-neighbour baseline.
 //! - [`eval`]: localization errors of float and int8 models, the paper's table.
 //! - [`plots`]: error CDFs and trajectories as PNG.
 //! - [`sim`]: the FMCW radar world simulator (Oxford-layout output).
@@ -16,6 +17,7 @@
 //! - [`localize`]: scans → poses through the no_std core, timed per stage.
 #![warn(missing_docs)]
 
+pub mod baseline;
 pub mod cartesian;
 pub mod eval;
 pub mod frontend;

@@ -238,6 +238,10 @@ enum Command {
         /// Folder for the plots and results.json.
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Also the raw-pixel nearest-neighbour baseline, with these
+        /// (training) sequences under --data as its database.
+        #[arg(long, num_args = 1..)]
+        baseline_db: Vec<String>,
     },
     /// Write each sequence's network inputs (the core's front end) and pose
     /// targets as `<OUT>/<sequence>.safetensors`, for the PyTorch trainer.
@@ -432,6 +436,7 @@ fn main() -> ExitCode {
             seqs,
             every,
             out,
+            baseline_db,
         } => cmd_eval(
             model.as_deref(),
             weights.as_deref(),
@@ -439,6 +444,7 @@ fn main() -> ExitCode {
             &seqs,
             every,
             out.as_deref(),
+            &baseline_db,
         ),
         #[cfg(feature = "train")]
         Command::Train(args) => cmd_train(&args),
@@ -953,12 +959,15 @@ fn cmd_localize(model: &Path, inputs: &[PathBuf]) -> AnyResult<()> {
         ms(total.total()) / n
     );
     if !errors.is_empty() {
-        let mut rows: Vec<(String, Option<Summary>, Option<Summary>)> = errors
-            .iter()
-            .map(|(name, v)| (name.clone(), None, Some(Summary::of(v))))
-            .collect();
+        let row = |name: &str, v: &[ScanResult]| radarloc_host::eval::Row {
+            sequence: name.to_string(),
+            float: None,
+            int8: Some(Summary::of(v)),
+            nn: None,
+        };
+        let mut rows: Vec<_> = errors.iter().map(|(name, v)| row(name, v)).collect();
         let all: Vec<ScanResult> = errors.iter().flat_map(|(_, v)| v.iter().copied()).collect();
-        rows.push(("all".into(), None, Some(Summary::of(&all))));
+        rows.push(row("all", &all));
         println!(
             "\nerrors against gps/ins.csv (translation: Euclidean, rotation: 2·acos|<q, q̂>|)\n{}",
             radarloc_host::eval::table(&rows)
@@ -1169,8 +1178,9 @@ fn cmd_eval(
     seqs: &[String],
     every: usize,
     out: Option<&Path>,
+    baseline_db: &[String],
 ) -> AnyResult<()> {
-    use radarloc_host::eval::{eval_sequence, table};
+    use radarloc_host::eval::{eval_sequence, table, Row, ScanResult, SequenceResults};
     if model.is_none() && weights.is_none() {
         return Err("give --model M.rlm and/or --weights W.safetensors".into());
     }
@@ -1192,65 +1202,82 @@ fn cmd_eval(
         }
         None => None,
     };
+    let cfg = match (&float, &blob) {
+        (Some(f), _) => *f.config(),
+        (None, Some(b)) => read_blob(b)?.cfg,
+        (None, None) => return Err("give --model M.rlm and/or --weights W.safetensors".into()),
+    };
+    let nn = if baseline_db.is_empty() {
+        None
+    } else {
+        let db = baseline_db
+            .iter()
+            .map(|s| {
+                let dir = data.join(s);
+                let n = Sequence::open(&dir, ScanGeometry::CTS350X)?.len();
+                let bar = progress(n);
+                bar.set_message(format!("database {s}"));
+                let d = radarloc_host::inputs::load_sequence(&dir, &cfg, &|| bar.inc(1))?;
+                bar.finish_and_clear();
+                Ok(d)
+            })
+            .collect::<AnyResult<Vec<_>>>()?;
+        Some(radarloc_host::baseline::NearestNeighbour::new(&db))
+    };
     let mut rows = Vec::new();
-    let (mut all_f, mut all_q) = (Vec::new(), Vec::new());
+    let mut all = SequenceResults::default();
+    let extend = |all: &mut Option<Vec<ScanResult>>, r: &Option<Vec<ScanResult>>| {
+        if let Some(r) = r {
+            all.get_or_insert_with(Vec::new).extend_from_slice(r);
+        }
+    };
     for name in seqs {
         let dir = data.join(name);
         let seq = radarloc_host::eval::open(&dir)?;
         let seq = if every > 1 { seq.every(every) } else { seq };
         let bar = progress(seq.len());
         bar.set_message(name.clone());
-        let (f, q) = eval_sequence(
+        let r = eval_sequence(
             float.as_ref(),
             int8.as_deref_mut()
                 .map(|l| l as &mut dyn radarloc_host::localize::Localize),
+            nn.as_ref().map(|db| (db, cfg)),
             &seq,
             &|| bar.inc(1),
         )?;
         bar.finish_and_clear();
         if let Some(dir) = out {
             std::fs::create_dir_all(dir)?;
-            let mut sets: Vec<(&str, &[radarloc_host::eval::ScanResult])> = Vec::new();
-            if let Some(f) = &f {
-                sets.push(("float", f));
-            }
-            if let Some(q) = &q {
-                sets.push(("int8 (core)", q));
-            }
             radarloc_host::plots::trajectory(
                 &dir.join(format!("trajectory-{name}.png")),
                 name,
-                &sets,
+                &result_sets(&r),
             )?;
         }
-        rows.push((
-            name.clone(),
-            f.as_deref().map(Summary::of),
-            q.as_deref().map(Summary::of),
-        ));
-        all_f.extend(f.unwrap_or_default());
-        all_q.extend(q.unwrap_or_default());
+        rows.push(Row::of(name.clone(), &r));
+        extend(&mut all.float, &r.float);
+        extend(&mut all.int8, &r.int8);
+        extend(&mut all.nn, &r.nn);
     }
-    let total = (
-        "all".to_string(),
-        (!all_f.is_empty()).then(|| Summary::of(&all_f)),
-        (!all_q.is_empty()).then(|| Summary::of(&all_q)),
-    );
-    rows.push(total);
+    rows.push(Row::of("all", &all));
     print!("{}", table(&rows));
+    let cost = nn.as_ref().map(|db| db.cost());
+    if let Some(c) = cost {
+        let i = inspect(&cfg);
+        println!(
+            "NN baseline: {} database images ({:.1} MiB: u8 image + pose each), {:.1} M MACs per query; \
+             {} ({:.1} KiB of weights, {:.2} M MACs per scan, the same whatever the route length)",
+            c.images,
+            c.database_bytes as f64 / (1024.0 * 1024.0),
+            c.macs as f64 / 1e6,
+            cfg.name,
+            i.weight_flash_bytes as f64 / 1024.0,
+            i.total_macs as f64 / 1e6
+        );
+    }
     if let Some(dir) = out {
-        let mut sets: Vec<(&str, &[radarloc_host::eval::ScanResult])> = Vec::new();
-        if !all_f.is_empty() {
-            sets.push(("float", &all_f));
-        }
-        if !all_q.is_empty() {
-            sets.push(("int8 (core)", &all_q));
-        }
-        radarloc_host::plots::error_cdfs(&dir.join("error-cdf.png"), &sets)?;
-        let summary: Vec<_> = rows
-            .iter()
-            .map(|(n, f, q)| serde_json::json!({"sequence": n, "float": f, "int8": q}))
-            .collect();
+        radarloc_host::plots::error_cdfs(&dir.join("error-cdf.png"), &result_sets(&all))?;
+        let summary = serde_json::json!({"rows": rows, "nn_baseline_cost": cost});
         std::fs::write(
             dir.join("results.json"),
             serde_json::to_string_pretty(&summary)?,
@@ -1258,4 +1285,18 @@ fn cmd_eval(
         println!("plots and results.json in {}", dir.display());
     }
     Ok(())
+}
+
+/// The labelled result sets of `r` for the plots.
+fn result_sets(
+    r: &radarloc_host::eval::SequenceResults,
+) -> Vec<(&'static str, &[radarloc_host::eval::ScanResult])> {
+    [
+        ("float", &r.float),
+        ("int8 (core)", &r.int8),
+        ("NN baseline", &r.nn),
+    ]
+    .into_iter()
+    .filter_map(|(label, v)| v.as_deref().map(|v| (label, v)))
+    .collect()
 }
