@@ -1,28 +1,55 @@
 #!/usr/bin/env bash
 # Ships trained MICRO weights: fixtures/models/micro.{safetensors,rlm}, the
 # golden vectors for the firmware, and the evaluation on the 5 held-out test
-# traversals (docs/eval: table, CDFs, trajectories) that README quotes.
+# traversals (docs/eval: table with the nearest-neighbour baseline, CDFs,
+# trajectories) that README quotes.
 #
 #   bash scripts/ship-micro.sh WEIGHTS DATASET
 #
-# DATASET is the default simulated dataset (`radarloc simulate --out DATASET`);
-# the blob is calibrated on its first training traversal (99.9th-percentile
-# activation ranges).
+# DATASET is `radarloc simulate --out DATASET --validation 1 --extra-train 5`.
+# The blob is calibrated on the first training traversal; the calibration
+# percentile is chosen on the validation traversal (never a test one): the
+# one whose int8 mean translation error there is lowest.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 weights=$1
 data=$2
+train_seqs=(2019-01-10-13-30-44 2019-01-11-13-46-45 2019-01-12-14-02-46 2019-01-13-14-18-47 2019-01-14-14-34-48
+            2019-01-21-16-26-55 2019-01-22-16-42-56 2019-01-23-16-58-57 2019-01-24-08-14-58 2019-01-25-08-30-59)
+val_seq=2019-01-20-16-10-54
 test_seqs=(2019-01-15-14-50-49 2019-01-16-15-06-50 2019-01-17-15-22-51 2019-01-18-15-38-52 2019-01-19-15-54-53)
 
 cargo build --release -p radarloc-host --bin radarloc
 R=target/release/radarloc
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+
+best=""
+best_err=""
+for p in 99.9 99.99 100; do
+  $R pack --weights "$weights" --calibrate "$data/${train_seqs[0]}" --percentile "$p" --out "$tmp/micro-$p.rlm" >/dev/null
+  err=$($R eval --model "$tmp/micro-$p.rlm" --data "$data" --seqs "$val_seq" --every 5 \
+        | awk -F'|' '$2 ~ /^ all / { split($6, a, " "); print a[1] }')
+  echo "calibration percentile $p: int8 mean translation error on the validation traversal $err m"
+  if [ -z "$best" ] || awk -v a="$err" -v b="$best_err" 'BEGIN { exit !(a < b) }'; then
+    best=$p
+    best_err=$err
+  fi
+done
+echo "chosen: percentile $best"
+
 cp "$weights" fixtures/models/micro.safetensors
-$R pack --weights fixtures/models/micro.safetensors --calibrate "$data/2019-01-10-13-30-44" \
-  --percentile 99.9 --out fixtures/models/micro.rlm
+$R pack --weights fixtures/models/micro.safetensors --calibrate "$data/${train_seqs[0]}" \
+  --percentile "$best" --out fixtures/models/micro.rlm
 $R golden --model fixtures/models/micro.rlm --out fixtures/golden --scans \
   fixtures/sim/2019-01-10-13-30-44/radar/1547127044000000.png \
   fixtures/sim/2019-01-10-13-30-44/radar/1547127044252500.png \
   fixtures/sim/2019-01-11-13-46-45/radar/1547214405000000.png \
   fixtures/sim/2019-01-11-13-46-45/radar/1547214405252500.png
+mkdir -p docs/eval
 $R eval --model fixtures/models/micro.rlm --weights fixtures/models/micro.safetensors \
-  --data "$data" --seqs "${test_seqs[@]}" --every 5 --out docs/eval | tee docs/eval/table.md
+  --data "$data" --seqs "$val_seq" --every 5 | tee docs/eval/validation-table.md
+$R eval --model fixtures/models/micro.rlm --weights fixtures/models/micro.safetensors \
+  --data "$data" --seqs "${test_seqs[@]}" --every 5 --baseline-db "${train_seqs[@]}" \
+  --out docs/eval | tee docs/eval/table.md
+echo "calibration percentile $best (chosen on $val_seq)" >> docs/eval/table.md

@@ -101,7 +101,8 @@ extern "C" {
 // (integrity, then every table against the compiled network) and binds the
 // arena and work buffer.
 //
-// On error `ctx` is left as it was.
+// On error `ctx` is left as it was (still usable if it was initialised,
+// even on the same arena and work buffer).
 //
 // # Safety
 // `ctx` points to a writable `radarloc_context`; `blob` to `blob_len`
@@ -135,8 +136,11 @@ radarloc_status radarloc_get_pose(radarloc_context *ctx, radarloc_pose *out);
 // `ctx` as for `radarloc_micro_init`.
 radarloc_status radarloc_reset(radarloc_context *ctx);
 
-// The status's name, e.g. `"RADARLOC_ERROR_ROW_LENGTH"` (a static string).
-const char *radarloc_status_name(radarloc_status status);
+// The name of a status value, e.g. `"RADARLOC_ERROR_ROW_LENGTH"` (a static
+// string); `"unknown"` for any other integer. Takes a plain `int`, not the
+// enum: a C caller may pass any value, and a Rust enum parameter holding
+// one outside it would be undefined behaviour.
+const char *radarloc_status_name(int32_t status);
 
 #ifdef __cplusplus
 }  // extern "C"

@@ -145,7 +145,8 @@ impl From<Error> for radarloc_status {
             | Error::TensorShape { .. }
             | Error::ShiftRange { .. }
             | Error::MultiplierRange { .. }
-            | Error::BadDequant { .. } => RADARLOC_ERROR_BLOB_INVALID,
+            | Error::BadDequant { .. }
+            | Error::TensorOverlap { .. } => RADARLOC_ERROR_BLOB_INVALID,
             Error::RowLength { .. } => RADARLOC_ERROR_ROW_LENGTH,
             _ => RADARLOC_ERROR_INTERNAL,
         }
@@ -199,7 +200,8 @@ fn to_c(pose: &Pose, nominal_turn: bool) -> radarloc_pose {
 /// (integrity, then every table against the compiled network) and binds the
 /// arena and work buffer.
 ///
-/// On error `ctx` is left as it was.
+/// On error `ctx` is left as it was (still usable if it was initialised,
+/// even on the same arena and work buffer).
 ///
 /// # Safety
 /// `ctx` points to a writable `radarloc_context`; `blob` to `blob_len`
@@ -221,12 +223,25 @@ pub unsafe extern "C" fn radarloc_micro_init(
     if arena_len < RADARLOC_MICRO_ARENA_BYTES || work_len < RADARLOC_MICRO_WORK_BYTES {
         return RADARLOC_ERROR_BUFFER_TOO_SMALL;
     }
-    // SAFETY: non-NULL and valid for these lengths, exclusive for the
-    // context's lifetime, which the caller keeps them alive for ('static
-    // stands for "as long as the context is used").
-    let (blob, arena, work) = unsafe {
+    // No object is larger than isize::MAX bytes: such a length is a lie,
+    // and a slice of it would be undefined behaviour.
+    if isize::try_from(blob_len).is_err() {
+        return RADARLOC_ERROR_BLOB_CORRUPT;
+    }
+    // SAFETY: non-NULL and readable for `blob_len` (≤ isize::MAX) bytes,
+    // kept alive while the context is used ('static stands for that).
+    let blob = unsafe { core::slice::from_raw_parts(blob, blob_len) };
+    // Validate before touching the arena and work buffer: a context that
+    // already uses them stays valid (and usable) when this call fails.
+    let model = match MicroModel::micro(blob) {
+        Ok(model) => model,
+        Err(e) => return e.into(),
+    };
+    // SAFETY: non-NULL and valid for these lengths (checked above), exclusive
+    // for the context's lifetime, which the caller keeps them alive for. Any
+    // earlier context on the same buffers is overwritten below.
+    let (arena, work) = unsafe {
         (
-            core::slice::from_raw_parts(blob, blob_len),
             core::slice::from_raw_parts_mut(arena, RADARLOC_MICRO_ARENA_BYTES),
             core::slice::from_raw_parts_mut(work, RADARLOC_MICRO_WORK_BYTES),
         )
@@ -234,16 +249,14 @@ pub unsafe extern "C" fn radarloc_micro_init(
     let Some((rows, image)) = work.split_at_mut_checked(ROWS_BYTES) else {
         return RADARLOC_ERROR_INTERNAL;
     };
-    let state = MicroModel::micro(blob)
-        .and_then(|model| Interpreter::new(model, arena))
-        .and_then(|net| {
-            StreamingConverter::new(builtin::GRID_64_1_5, true, rows, image).map(|conv| Inner {
-                magic: MAGIC,
-                net,
-                conv,
-                pose: None,
-            })
-        });
+    let state = Interpreter::new(model, arena).and_then(|net| {
+        StreamingConverter::new(builtin::GRID_64_1_5, true, rows, image).map(|conv| Inner {
+            magic: MAGIC,
+            net,
+            conv,
+            pose: None,
+        })
+    });
     match state {
         Ok(state) => {
             // SAFETY: `ctx` is writable and aligned for `Inner` (asserted);
@@ -274,6 +287,11 @@ pub unsafe extern "C" fn radarloc_push_row(
     };
     if row.is_null() {
         return RADARLOC_ERROR_NULL;
+    }
+    // The length is checked before a slice is made of it (a slice longer
+    // than isize::MAX, e.g. of SIZE_MAX, would be undefined behaviour).
+    if row_len != RADARLOC_ROW_BYTES {
+        return RADARLOC_ERROR_ROW_LENGTH;
     }
     // SAFETY: non-NULL and readable for `row_len` bytes (caller).
     let raw = unsafe { core::slice::from_raw_parts(row, row_len) };
@@ -333,21 +351,37 @@ pub unsafe extern "C" fn radarloc_reset(ctx: *mut radarloc_context) -> radarloc_
     }
 }
 
-/// The status's name, e.g. `"RADARLOC_ERROR_ROW_LENGTH"` (a static string).
+/// The name of a status value, e.g. `"RADARLOC_ERROR_ROW_LENGTH"` (a static
+/// string); `"unknown"` for any other integer. Takes a plain `int`, not the
+/// enum: a C caller may pass any value, and a Rust enum parameter holding
+/// one outside it would be undefined behaviour.
 #[no_mangle]
-pub extern "C" fn radarloc_status_name(status: radarloc_status) -> *const c_char {
-    let name: &'static core::ffi::CStr = match status {
-        RADARLOC_OK => c"RADARLOC_OK",
-        RADARLOC_POSE_READY => c"RADARLOC_POSE_READY",
-        RADARLOC_ERROR_NULL => c"RADARLOC_ERROR_NULL",
-        RADARLOC_ERROR_BUFFER_TOO_SMALL => c"RADARLOC_ERROR_BUFFER_TOO_SMALL",
-        RADARLOC_ERROR_BLOB_CORRUPT => c"RADARLOC_ERROR_BLOB_CORRUPT",
-        RADARLOC_ERROR_BLOB_MISMATCH => c"RADARLOC_ERROR_BLOB_MISMATCH",
-        RADARLOC_ERROR_BLOB_INVALID => c"RADARLOC_ERROR_BLOB_INVALID",
-        RADARLOC_ERROR_ROW_LENGTH => c"RADARLOC_ERROR_ROW_LENGTH",
-        RADARLOC_ERROR_NOT_INITIALIZED => c"RADARLOC_ERROR_NOT_INITIALIZED",
-        RADARLOC_ERROR_NO_POSE => c"RADARLOC_ERROR_NO_POSE",
-        RADARLOC_ERROR_INTERNAL => c"RADARLOC_ERROR_INTERNAL",
-    };
-    name.as_ptr()
+pub extern "C" fn radarloc_status_name(status: i32) -> *const c_char {
+    const NAMES: [(radarloc_status, &core::ffi::CStr); 11] = [
+        (RADARLOC_OK, c"RADARLOC_OK"),
+        (RADARLOC_POSE_READY, c"RADARLOC_POSE_READY"),
+        (RADARLOC_ERROR_NULL, c"RADARLOC_ERROR_NULL"),
+        (
+            RADARLOC_ERROR_BUFFER_TOO_SMALL,
+            c"RADARLOC_ERROR_BUFFER_TOO_SMALL",
+        ),
+        (RADARLOC_ERROR_BLOB_CORRUPT, c"RADARLOC_ERROR_BLOB_CORRUPT"),
+        (
+            RADARLOC_ERROR_BLOB_MISMATCH,
+            c"RADARLOC_ERROR_BLOB_MISMATCH",
+        ),
+        (RADARLOC_ERROR_BLOB_INVALID, c"RADARLOC_ERROR_BLOB_INVALID"),
+        (RADARLOC_ERROR_ROW_LENGTH, c"RADARLOC_ERROR_ROW_LENGTH"),
+        (
+            RADARLOC_ERROR_NOT_INITIALIZED,
+            c"RADARLOC_ERROR_NOT_INITIALIZED",
+        ),
+        (RADARLOC_ERROR_NO_POSE, c"RADARLOC_ERROR_NO_POSE"),
+        (RADARLOC_ERROR_INTERNAL, c"RADARLOC_ERROR_INTERNAL"),
+    ];
+    NAMES
+        .iter()
+        .find(|(s, _)| *s as i32 == status)
+        .map_or(c"unknown", |(_, name)| name)
+        .as_ptr()
 }

@@ -133,7 +133,10 @@ pub enum Error {
     },
     /// The blob's Cartesian grid is not the configuration's input grid.
     GridMismatch,
-    /// Translation mean or standard deviation not finite, or a std ≤ 0.
+    /// Translation mean or standard deviation outside physical limits:
+    /// |mean| ≤ [`crate::blob::MAX_TRANSLATION_MEAN_M`], std in
+    /// [[`crate::blob::MIN_TRANSLATION_STD_M`], [`crate::blob::MAX_TRANSLATION_STD_M`]]
+    /// (NaN and infinities are outside).
     BadNormalization,
     /// The buffer table does not have one 8-byte record per graph buffer.
     BufferTable,
@@ -210,11 +213,24 @@ pub enum Error {
         /// Op index.
         op: u16,
     },
-    /// A dequantization factor that is not finite.
+    /// A dequantization factor that is not finite or whose magnitude
+    /// exceeds [`crate::blob::MAX_DEQUANT`] (some int32 accumulator would
+    /// give a non-finite pose).
     BadDequant {
         /// Op index.
         op: u16,
     },
+    /// A tensor record's bytes overlap the previous record's (records must
+    /// be disjoint and in payload order).
+    TensorOverlap {
+        /// Op index.
+        op: u16,
+        /// Role code.
+        role: u8,
+    },
+    /// The pose came out non-finite (cannot happen for a validated blob;
+    /// reported rather than returned).
+    NonFinitePose,
 }
 
 impl fmt::Display for Error {
@@ -279,7 +295,9 @@ impl fmt::Display for Error {
                 "blob is for configuration {found:#018x}, compiled {expected:#018x}"
             ),
             Error::GridMismatch => f.write_str("blob grid differs from the configuration's input"),
-            Error::BadNormalization => f.write_str("blob translation mean/std invalid"),
+            Error::BadNormalization => {
+                f.write_str("blob translation mean/std not finite or outside physical limits")
+            }
             Error::BufferTable => f.write_str("blob buffer table does not match the graph"),
             Error::BadQuantization { buffer } => {
                 write!(f, "buffer {buffer}: invalid quantization record")
@@ -307,7 +325,16 @@ impl fmt::Display for Error {
             }
             Error::ShiftRange { op } => write!(f, "op {op}: shift outside [-31, 30]"),
             Error::MultiplierRange { op } => write!(f, "op {op}: negative multiplier"),
-            Error::BadDequant { op } => write!(f, "op {op}: dequantization factor not finite"),
+            Error::BadDequant { op } => {
+                write!(f, "op {op}: dequantization factor not finite or too large")
+            }
+            Error::TensorOverlap { op, role } => {
+                write!(
+                    f,
+                    "op {op}: tensor record (role {role}) overlaps the previous one"
+                )
+            }
+            Error::NonFinitePose => f.write_str("the pose is not finite"),
         }
     }
 }

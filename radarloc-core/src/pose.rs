@@ -6,6 +6,8 @@
 
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 
+use crate::error::Error;
+
 /// A 6-DoF pose estimate.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Pose {
@@ -54,8 +56,36 @@ impl Pose {
         w
     }
 
-    /// The pose from raw outputs: `p = p_norm·std + mean`, `q = exp(log q)`.
-    pub fn from_outputs(p_norm: [f32; 3], log_q: [f32; 3], mean: [f32; 3], std: [f32; 3]) -> Self {
+    /// The pose from raw outputs: `p = p_norm·std + mean`, `q = exp(log q)`;
+    /// [`Error::NonFinitePose`] if any of it is not finite (a validated blob
+    /// cannot produce that; the check keeps a non-finite pose from ever
+    /// reaching a caller).
+    pub fn from_outputs(
+        p_norm: [f32; 3],
+        log_q: [f32; 3],
+        mean: [f32; 3],
+        std: [f32; 3],
+    ) -> Result<Self, Error> {
+        let pose = Self::compute(p_norm, log_q, mean, std);
+        // exp_map falls back to the identity when ‖log q‖ overflows: that
+        // is not a pose either.
+        let [x, y, z] = log_q;
+        let finite = libm::sqrtf(x * x + y * y + z * z).is_finite()
+            && pose
+                .p_norm
+                .iter()
+                .chain(&pose.log_q)
+                .chain(pose.translation.iter())
+                .chain(&pose.q)
+                .all(|v| v.is_finite());
+        if finite {
+            Ok(pose)
+        } else {
+            Err(Error::NonFinitePose)
+        }
+    }
+
+    fn compute(p_norm: [f32; 3], log_q: [f32; 3], mean: [f32; 3], std: [f32; 3]) -> Self {
         let p: [f32; 3] = core::array::from_fn(|i| {
             let (n, s, m) = (
                 p_norm.get(i).copied().unwrap_or(0.0),
@@ -111,8 +141,27 @@ mod tests {
             [0.0; 3],
             [10.0, 20.0, 0.0],
             [2.0, 0.5, 4.0],
-        );
+        )
+        .unwrap();
         assert_eq!(p.translation, Vector3::new(12.0, 19.0, 2.0));
         assert_eq!(p.rotation.quaternion().w, 1.0);
+    }
+
+    #[test]
+    fn a_non_finite_pose_is_an_error() {
+        let big = [f32::MAX, 0.0, 0.0];
+        assert_eq!(
+            Pose::from_outputs(big, [0.0; 3], [0.0; 3], [10.0; 3]),
+            Err(Error::NonFinitePose)
+        );
+        assert_eq!(
+            Pose::from_outputs([0.0; 3], [f32::NAN, 0.0, 0.0], [0.0; 3], [1.0; 3]),
+            Err(Error::NonFinitePose)
+        );
+        // ‖log q‖ overflows: not silently the identity.
+        assert_eq!(
+            Pose::from_outputs([0.0; 3], [3.0e19, 0.0, 0.0], [0.0; 3], [1.0; 3]),
+            Err(Error::NonFinitePose)
+        );
     }
 }

@@ -107,7 +107,12 @@ impl NearestNeighbour {
         let n = self.pixels as f64;
         let (qs, qn) = stats(image);
         let mut best: Option<(usize, f64)> = None;
-        for (k, (db, &(ds, dn))) in self.images.chunks_exact(self.pixels).zip(&self.stats).enumerate() {
+        for (k, (db, &(ds, dn))) in self
+            .images
+            .chunks_exact(self.pixels)
+            .zip(&self.stats)
+            .enumerate()
+        {
             let cov = dot(image, db) as f64 - qs as f64 * ds as f64 / n;
             let denom = qn * dn;
             let ncc = if denom > 0.0 { cov / denom } else { -1.0 };

@@ -141,7 +141,11 @@ pub fn eval_sequence(
             let found = db
                 .query(&model_input(cfg, &scan)?)
                 .ok_or("the nearest-neighbour database is empty or of another grid")?;
-            ns.push(ScanResult::new(truth, found.0.p, exp_quaternion(found.0.log_q)));
+            ns.push(ScanResult::new(
+                truth,
+                found.0.p,
+                exp_quaternion(found.0.log_q),
+            ));
         }
         tick();
     }
@@ -168,7 +172,8 @@ pub struct Row {
 impl Row {
     /// The row of `results`.
     pub fn of(sequence: impl Into<String>, results: &SequenceResults) -> Self {
-        let s = |r: &Option<Vec<ScanResult>>| r.as_deref().filter(|v| !v.is_empty()).map(Summary::of);
+        let s =
+            |r: &Option<Vec<ScanResult>>| r.as_deref().filter(|v| !v.is_empty()).map(Summary::of);
         Self {
             sequence: sequence.into(),
             float: s(&results.float),
@@ -191,7 +196,8 @@ pub fn table(rows: &[Row]) -> String {
         })
     };
     let with_nn = rows.iter().any(|r| r.nn.is_some());
-    let mut t = String::from("| sequence | scans | float mean | float median | int8 mean | int8 median |");
+    let mut t =
+        String::from("| sequence | scans | float mean | float median | int8 mean | int8 median |");
     if with_nn {
         t.push_str(" NN baseline mean | NN baseline median |");
     }
@@ -211,7 +217,11 @@ pub fn table(rows: &[Row]) -> String {
             cell(&r.int8, false)
         ));
         if with_nn {
-            t.push_str(&format!(" {} | {} |", cell(&r.nn, true), cell(&r.nn, false)));
+            t.push_str(&format!(
+                " {} | {} |",
+                cell(&r.nn, true),
+                cell(&r.nn, false)
+            ));
         }
         t.push('\n');
     }

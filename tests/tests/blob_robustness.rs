@@ -270,6 +270,21 @@ fn each_semantic_defect_has_its_own_variant() {
             Error::BadNormalization,
         ),
         (
+            "std f32::MAX (easting −inf before)",
+            edited(|p| p.h.translation_std[1] = f32::MAX),
+            Error::BadNormalization,
+        ),
+        (
+            "mean 3.4e38",
+            edited(|p| p.h.translation_mean[0] = 3.4e38),
+            Error::BadNormalization,
+        ),
+        (
+            "std below the floor",
+            edited(|p| p.h.translation_std[0] = 1e-9),
+            Error::BadNormalization,
+        ),
+        (
             "buffer table short",
             edited(|p| p.buffers.truncate(p.buffers.len() - 8)),
             Error::BufferTable,
@@ -323,6 +338,7 @@ fn each_tensor_defect_has_its_own_variant() {
     let (si, s) = first(d.header.tensors, 4);
     let (_, m) = first(d.header.tensors, 3);
     let (di, dq) = first(d.header.tensors, 6);
+    let dq_last = *all.iter().rfind(|r| r.role == 6).unwrap();
     let last = *all.last().unwrap();
     let n_ops = MICRO_GRAPH.op_count() as u16;
     let edit_record = |i: usize, f: &dyn Fn(&mut TensorRecord)| {
@@ -412,6 +428,21 @@ fn each_tensor_defect_has_its_own_variant() {
             "dequant NaN",
             write_i32(dq.offset, f32::NAN.to_bits()),
             Error::BadDequant { op: dq.op },
+        ),
+        (
+            "translation dequant f32::MAX (pose ±inf before)",
+            write_i32(dq.offset, f32::MAX.to_bits()),
+            Error::BadDequant { op: dq.op },
+        ),
+        (
+            "rotation dequant f32::MAX (silent identity before)",
+            write_i32(dq_last.offset, f32::MAX.to_bits()),
+            Error::BadDequant { op: dq_last.op },
+        ),
+        (
+            "dequant record pointing into another tensor",
+            edit_record(di, &|r| r.offset = w.offset),
+            Error::TensorOverlap { op: dq.op, role: 6 },
         ),
     ];
     for (what, blob, expected) in cases {

@@ -76,12 +76,19 @@ int main(int argc, char **argv) {
   CHECK(init(damaged, blob_len) == RADARLOC_ERROR_BLOB_CORRUPT, "flipped bit");
   CHECK(radarloc_push_row(&ctx, row, sizeof row) == RADARLOC_ERROR_NOT_INITIALIZED, "after failed inits");
   CHECK(strcmp(radarloc_status_name(RADARLOC_ERROR_BLOB_CORRUPT), "RADARLOC_ERROR_BLOB_CORRUPT") == 0, "name");
+  /* Any int is a valid argument: values outside the enum are "unknown". */
+  CHECK(strcmp(radarloc_status_name(-42), "unknown") == 0, "name of -42");
+  CHECK(strcmp(radarloc_status_name(2), "unknown") == 0, "name of 2");
+  CHECK(strcmp(radarloc_status_name(1000000), "unknown") == 0, "name of 1e6");
+  /* Lengths are checked before any slice is made of them. */
+  CHECK(init(blob, SIZE_MAX) == RADARLOC_ERROR_BLOB_CORRUPT, "blob_len SIZE_MAX");
 
   radarloc_status s = init(blob, blob_len);
   CHECK(s == RADARLOC_OK, "%s", radarloc_status_name(s));
   CHECK(radarloc_get_pose(&ctx, &pose) == RADARLOC_ERROR_NO_POSE, "no turn yet");
   CHECK(radarloc_push_row(&ctx, row, sizeof row - 1) == RADARLOC_ERROR_ROW_LENGTH, "short row");
   CHECK(radarloc_push_row(&ctx, NULL, sizeof row) == RADARLOC_ERROR_NULL, "NULL row");
+  CHECK(radarloc_push_row(&ctx, row, SIZE_MAX) == RADARLOC_ERROR_ROW_LENGTH, "row_len SIZE_MAX");
   CHECK(radarloc_get_pose(&ctx, NULL) == RADARLOC_ERROR_NULL, "NULL pose");
 
   /* The golden scans: rows cut after `stored` bins, zero-padded like a DMA buffer. */

@@ -258,3 +258,14 @@ impl TensorRecord {
         })
     }
 }
+
+/// Largest |dequantization factor| a blob may carry: with it, any int32
+/// accumulator gives an output below 2.2·10¹⁸, whose square sums (the
+/// rotation's norm) and denormalization stay finite in f32.
+pub const MAX_DEQUANT: f32 = 1e9;
+/// Largest |translation mean| (m): well past any projected coordinate on Earth.
+pub const MAX_TRANSLATION_MEAN_M: f32 = 1e8;
+/// Smallest translation std (m).
+pub const MIN_TRANSLATION_STD_M: f32 = 1e-6;
+/// Largest translation std (m): a region of 10 000 km.
+pub const MAX_TRANSLATION_STD_M: f32 = 1e7;

@@ -7,6 +7,9 @@ mod reader;
 mod tensors;
 
 pub use crc::{crc32, Crc32};
-pub use format::{BlobHeader, BufferRecord, DType, Role, ScanRecord, TensorRecord};
+pub use format::{
+    BlobHeader, BufferRecord, DType, Role, ScanRecord, TensorRecord, MAX_DEQUANT,
+    MAX_TRANSLATION_MEAN_M, MAX_TRANSLATION_STD_M, MIN_TRANSLATION_STD_M,
+};
 pub use reader::Blob;
 pub use tensors::{OpTensors, TensorCursor};

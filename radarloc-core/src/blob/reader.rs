@@ -37,8 +37,10 @@ fn u32_at(b: &[u8], at: usize) -> Option<u32> {
     Some(u32::from_le_bytes(b.get(at..at + 4)?.try_into().ok()?))
 }
 
-const fn align(n: usize) -> usize {
-    n.div_ceil(PAYLOAD_ALIGN) * PAYLOAD_ALIGN
+/// `n` rounded up to the payload alignment, `None` past `usize::MAX`
+/// (reachable on 32-bit targets from a 32-bit header length).
+const fn align(n: usize) -> Option<usize> {
+    n.checked_next_multiple_of(PAYLOAD_ALIGN)
 }
 
 impl<'b> Blob<'b> {
@@ -71,7 +73,12 @@ impl<'b> Blob<'b> {
             });
         }
         let header_len = u32_at(prefix, 12).ok_or(Error::BadMagic)? as usize;
-        let payload_start = align(PREFIX_BYTES.saturating_add(header_len));
+        // Checked arithmetic throughout: on a 32-bit target a header length
+        // near u32::MAX overflows usize.
+        let header_end = PREFIX_BYTES
+            .checked_add(header_len)
+            .ok_or(Error::HeaderLength)?;
+        let payload_start = align(header_end).ok_or(Error::HeaderLength)?;
         if payload_start.saturating_add(CRC_BYTES) > declared {
             return Err(Error::HeaderLength);
         }
@@ -83,7 +90,7 @@ impl<'b> Blob<'b> {
             return Err(Error::CrcMismatch { stored, computed });
         }
         let header_bytes = body
-            .get(PREFIX_BYTES..PREFIX_BYTES + header_len)
+            .get(PREFIX_BYTES..header_end)
             .ok_or(Error::HeaderLength)?;
         let (header, rest): (BlobHeader<'b>, &[u8]) =
             postcard::take_from_bytes(header_bytes).map_err(|_| Error::HeaderDecode)?;
@@ -95,5 +102,35 @@ impl<'b> Blob<'b> {
             return Err(Error::PayloadLength);
         }
         Ok(Self { header, payload })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn align_never_overflows() {
+        assert_eq!(align(0), Some(0));
+        assert_eq!(align(1), Some(PAYLOAD_ALIGN));
+        assert_eq!(align(usize::MAX - PAYLOAD_ALIGN + 2), None);
+        assert_eq!(align(usize::MAX), None);
+    }
+
+    /// A 32-byte blob whose header length is near u32::MAX: on a 32-bit
+    /// target `16 + len` rounded up overflowed before the CRC was checked.
+    #[test]
+    fn huge_header_length_is_a_header_length_error() {
+        for header_len in [0xFFFF_FFE1u32, 0xFFFF_FFF0, u32::MAX] {
+            let mut b = [0u8; 32];
+            b[..4].copy_from_slice(&MAGIC);
+            b[4..6].copy_from_slice(&VERSION.to_le_bytes());
+            b[8..12].copy_from_slice(&32u32.to_le_bytes());
+            b[12..16].copy_from_slice(&header_len.to_le_bytes());
+            assert!(
+                matches!(Blob::parse(&b), Err(Error::HeaderLength)),
+                "{header_len:#x}"
+            );
+        }
     }
 }

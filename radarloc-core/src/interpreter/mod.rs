@@ -291,12 +291,12 @@ impl<'g, 'b, 'a, const O: usize, const B: usize> Interpreter<'g, 'b, 'a, O, B> {
             let out = self.arena.get(out_range).ok_or(Error::InvalidGraph)?;
             hook(index, op, LayerOutput::Int8(out));
         }
-        Ok(Pose::from_outputs(
+        Pose::from_outputs(
             self.p_norm,
             self.log_q,
             header.translation_mean,
             header.translation_std,
-        ))
+        )
     }
 
     fn execute(

@@ -4,7 +4,10 @@
 use crate::blob::format::{
     BufferRecord, DType, Role, BUFFER_RECORD_BYTES, PAYLOAD_ALIGN, TENSOR_RECORD_BYTES,
 };
-use crate::blob::{Blob, TensorCursor};
+use crate::blob::{
+    Blob, TensorCursor, MAX_DEQUANT, MAX_TRANSLATION_MEAN_M, MAX_TRANSLATION_STD_M,
+    MIN_TRANSLATION_STD_M,
+};
 use crate::error::Error;
 use crate::geometry::{CartesianGrid, ScanGeometry};
 use crate::model::arena::ArenaPlan;
@@ -172,12 +175,17 @@ impl<'g, 'b, const O: usize, const B: usize> Model<'g, 'b, O, B> {
         {
             return Err(Error::GridMismatch);
         }
-        let finite = h
+        // Physical limits (NaN fails every comparison): with them and the
+        // dequantization bound, every int32 accumulator gives a finite pose.
+        let mean_ok = h
             .translation_mean
             .iter()
-            .chain(&h.translation_std)
-            .all(|v| v.is_finite());
-        if !finite || h.translation_std.iter().any(|&s| s <= 0.0) {
+            .all(|m| m.abs() <= MAX_TRANSLATION_MEAN_M);
+        let std_ok = h
+            .translation_std
+            .iter()
+            .all(|s| (MIN_TRANSLATION_STD_M..=MAX_TRANSLATION_STD_M).contains(s));
+        if !mean_ok || !std_ok {
             return Err(Error::BadNormalization);
         }
         Ok(())
@@ -237,8 +245,10 @@ impl<'g, 'b, const O: usize, const B: usize> Model<'g, 'b, O, B> {
         }
         let table = TensorCursor::new(h.tensors, self.blob.payload);
         let ops = self.graph.ops();
-        // Pass 1: every record on its own, and their order.
+        // Pass 1: every record on its own, their order, and that their bytes
+        // are disjoint (each starts at or after the previous one's end).
         let mut last: Option<(u16, u8)> = None;
+        let mut end = 0usize;
         for i in 0..h.tensors.len() / TENSOR_RECORD_BYTES {
             let r = table.record(i).ok_or(Error::TensorTable)?;
             let (op, code) = (r.op, r.role);
@@ -259,6 +269,11 @@ impl<'g, 'b, const O: usize, const B: usize> Model<'g, 'b, O, B> {
             let bytes = table
                 .bytes(&r)
                 .ok_or(Error::TensorOutOfBounds { op, role: code })?;
+            let start = r.offset as usize;
+            if start < end {
+                return Err(Error::TensorOverlap { op, role: code });
+            }
+            end = start.saturating_add(bytes.len());
             check_values(op, role, bytes)?;
         }
         // Pass 2: exactly the tensors each op needs, with their shapes.
@@ -354,7 +369,10 @@ fn check_values(op: u16, role: Role, bytes: &[u8]) -> Result<(), Error> {
             }
         }
         Role::Dequant => {
-            if words.map(f32::from_le_bytes).any(|d| !d.is_finite()) {
+            if words
+                .map(f32::from_le_bytes)
+                .any(|d| !d.is_finite() || d.abs() > MAX_DEQUANT)
+            {
                 return Err(Error::BadDequant { op });
             }
         }

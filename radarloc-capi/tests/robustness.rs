@@ -1,0 +1,129 @@
+//! The C API against hostile callers, from Rust (also the set Miri runs:
+//! `cargo +nightly miri test -p radarloc-capi --test robustness`): any int
+//! to `radarloc_status_name`, lengths of SIZE_MAX, and re-initialising a
+//! live context with a corrupt blob on the same arena and work buffer.
+
+use std::ffi::CStr;
+
+use radarloc_capi::*;
+
+fn name(s: i32) -> &'static str {
+    // SAFETY: radarloc_status_name returns a static NUL-terminated string.
+    unsafe { CStr::from_ptr(radarloc_status_name(s)) }
+        .to_str()
+        .unwrap()
+}
+
+#[test]
+fn status_name_takes_any_int() {
+    assert_eq!(name(0), "RADARLOC_OK");
+    assert_eq!(name(-6), "RADARLOC_ERROR_ROW_LENGTH");
+    for s in [-42, 2, 100, 1_000_000, i32::MIN, i32::MAX, -10] {
+        assert_eq!(name(s), "unknown", "{s}");
+    }
+}
+
+fn blob() -> Vec<u8> {
+    std::fs::read(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../fixtures/models/micro.rlm"
+    ))
+    .expect("fixtures/models/micro.rlm")
+}
+
+struct Buffers {
+    ctx: Box<radarloc_context>,
+    arena: Vec<i8>,
+    work: Vec<u8>,
+}
+
+impl Buffers {
+    fn new() -> Self {
+        Self {
+            // SAFETY: an all-zero context is "not initialised" (magic 0).
+            ctx: Box::new(unsafe { std::mem::zeroed() }),
+            arena: vec![0; RADARLOC_MICRO_ARENA_BYTES],
+            work: vec![0; RADARLOC_MICRO_WORK_BYTES],
+        }
+    }
+
+    fn init(&mut self, blob: &[u8], len: usize) -> radarloc_status {
+        // SAFETY: every pointer is valid for the lengths given, except a
+        // deliberately false `len`, which the API must reject unread.
+        unsafe {
+            radarloc_micro_init(
+                &mut *self.ctx,
+                blob.as_ptr(),
+                len,
+                self.arena.as_mut_ptr(),
+                self.arena.len(),
+                self.work.as_mut_ptr(),
+                self.work.len(),
+            )
+        }
+    }
+
+    fn push(&mut self, row: &[u8], len: usize) -> radarloc_status {
+        // SAFETY: as for `init`.
+        unsafe { radarloc_push_row(&mut *self.ctx, row.as_ptr(), len) }
+    }
+}
+
+fn row(k: u16) -> Vec<u8> {
+    let mut r = vec![0u8; RADARLOC_ROW_BYTES];
+    r[..8].copy_from_slice(&(1_000_000 + i64::from(k) * 625).to_le_bytes());
+    r[8..10].copy_from_slice(&(13 + 14 * k).to_le_bytes());
+    r[10] = 255;
+    r
+}
+
+#[test]
+fn lengths_are_checked_before_any_slice_is_made() {
+    let blob = blob();
+    let mut b = Buffers::new();
+    assert_eq!(
+        b.init(&blob, usize::MAX),
+        radarloc_status::RADARLOC_ERROR_BLOB_CORRUPT
+    );
+    assert_eq!(b.init(&blob, blob.len()), radarloc_status::RADARLOC_OK);
+    let r = row(0);
+    assert_eq!(
+        b.push(&r, usize::MAX),
+        radarloc_status::RADARLOC_ERROR_ROW_LENGTH
+    );
+    assert_eq!(
+        b.push(&r, r.len() + 1),
+        radarloc_status::RADARLOC_ERROR_ROW_LENGTH
+    );
+    assert_eq!(b.push(&r, r.len()), radarloc_status::RADARLOC_OK);
+}
+
+#[test]
+fn a_failed_reinit_leaves_the_live_context_usable() {
+    let blob = blob();
+    let mut corrupt = blob.clone();
+    corrupt[blob.len() / 2] ^= 0x10;
+    let mut b = Buffers::new();
+    assert_eq!(b.init(&blob, blob.len()), radarloc_status::RADARLOC_OK);
+    assert_eq!(
+        b.push(&row(0), RADARLOC_ROW_BYTES),
+        radarloc_status::RADARLOC_OK
+    );
+    // Same arena and work buffer: nothing of them may be touched.
+    assert_eq!(
+        b.init(&corrupt, corrupt.len()),
+        radarloc_status::RADARLOC_ERROR_BLOB_CORRUPT
+    );
+    for k in 1..4 {
+        assert_eq!(
+            b.push(&row(k), RADARLOC_ROW_BYTES),
+            radarloc_status::RADARLOC_OK
+        );
+    }
+    // A good re-init on the same buffers starts afresh.
+    assert_eq!(b.init(&blob, blob.len()), radarloc_status::RADARLOC_OK);
+    assert_eq!(
+        b.push(&row(0), RADARLOC_ROW_BYTES),
+        radarloc_status::RADARLOC_OK
+    );
+}
