@@ -1,10 +1,12 @@
 #!/usr/bin/env bash
-# The shipped model's training run in PyTorch (python/radarloc_train), and
-# the L_total arm beside it: two single-thread runs in parallel (on this
-# 2-core machine two 1-thread processes train 1.4x faster in total than one
-# 2-thread process). Resumable: run it again after a stop.
+# The shipped model's training run in PyTorch (python/radarloc_train):
+# arm `gp` (L_gp, the shipped recipe) and, if asked for, arm `total`
+# (L_total with β_rel, γ_rel floored at 0), each a single-thread process
+# (on this 2-core machine two 1-thread processes train 1.4x faster in total
+# than one 2-thread process, and one leaves a core for other work).
+# Resumable: run it again after a stop.
 #
-#   bash scripts/train-torch.sh DATASET INPUTS OUT
+#   bash scripts/train-torch.sh DATASET INPUTS OUT [ARM ...]     (default: gp)
 #
 # DATASET is `radarloc simulate --out DATASET --validation 1 --extra-train 5`
 # (the default 5 + 5 traversals, one validation traversal, five more
@@ -14,6 +16,8 @@ cd "$(dirname "$0")/.."
 data=$1
 inputs=$2
 out=$3
+shift 3
+arms=("${@:-gp}")
 TRAIN="2019-01-10-13-30-44 2019-01-11-13-46-45 2019-01-12-14-02-46 2019-01-13-14-18-47 2019-01-14-14-34-48 2019-01-21-16-26-55 2019-01-22-16-42-56 2019-01-23-16-58-57 2019-01-24-08-14-58 2019-01-25-08-30-59"
 VAL=2019-01-20-16-10-54
 
@@ -29,6 +33,12 @@ common=(--graph "$out/micro.json" --inputs "$inputs" --train $TRAIN --val "$VAL"
         --epochs 40 --steps-per-epoch 1500 --samples-per-batch 4 --scans-per-sample 4 --skip 2
         --lr 1e-3 --lr-min 1e-5 --warmup-steps 1000 --schedule cosine --threads 1 --resume)
 export PYTHONPATH="$PWD/python${PYTHONPATH:+:$PYTHONPATH}" OMP_NUM_THREADS=1
-python3 -m radarloc_train.train "${common[@]}" --out "$out/gp" > "$out/gp.log" 2>&1 &
-python3 -m radarloc_train.train "${common[@]}" --geometric --rel-log-weight-min 0 --out "$out/total" > "$out/total.log" 2>&1 &
+for arm in "${arms[@]}"; do
+  case $arm in
+    gp) extra=() ;;
+    total) extra=(--geometric --rel-log-weight-min 0) ;;
+    *) echo "unknown arm $arm (gp, total)"; exit 2 ;;
+  esac
+  python3 -m radarloc_train.train "${common[@]}" "${extra[@]}" --out "$out/$arm" > "$out/$arm.log" 2>&1 &
+done
 wait

@@ -12,7 +12,7 @@ use radarloc_core::blob::format::{
 use radarloc_core::interpreter::MicroModel;
 use radarloc_core::model::{preset, MICRO, MICRO_GRAPH};
 use radarloc_core::Error;
-use radarloc_host::nn::blob::{decode_blob, write_blob};
+use radarloc_host::nn::blob::{decode_blob, read_blob, write_blob};
 use radarloc_tests::{fixture_images, seeded_quant_model};
 
 fn micro_blob() -> &'static [u8] {
@@ -473,4 +473,32 @@ fn header_and_payload_length_defects() {
         check(&assemble(&header, d.payload)),
         Err(Error::PayloadLength)
     );
+}
+
+/// The host's reader (behind `run-reference`, `inspect --model`) rejects
+/// what the core rejects, with the core's reason: it used to index out of
+/// bounds on records out of order and to run a bias re-typed as f32.
+#[test]
+fn the_host_reader_is_as_strict_as_the_core() {
+    let d = decode_blob(micro_blob()).unwrap();
+    let (bi, _) = first(d.header.tensors, 2);
+    let cases = [
+        edited(|p| {
+            let (a, b) = (records(&p.tensors)[5], records(&p.tensors)[6]);
+            put(&mut p.tensors, 5, b);
+            put(&mut p.tensors, 6, a);
+        }),
+        edited(|p| {
+            let mut r = records(&p.tensors)[bi];
+            r.dtype = 3; // f32
+            put(&mut p.tensors, bi, r);
+        }),
+        edited(|p| p.h.translation_std[0] = f32::MAX),
+    ];
+    assert!(read_blob(micro_blob()).is_ok());
+    for blob in cases {
+        let core = check(&blob).unwrap_err();
+        let host = read_blob(&blob).unwrap_err();
+        assert_eq!(host.to_string(), format!("blob: {core}"));
+    }
 }

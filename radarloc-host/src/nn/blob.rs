@@ -173,6 +173,10 @@ pub fn read_blob(blob: &[u8]) -> Result<QuantModel, ModelError> {
             ))
         })?;
     let graph = super::host_graph(&cfg);
+    // The host is never laxer than the core: whatever the core rejects,
+    // with its reason, is rejected here before anything is read.
+    radarloc_core::interpreter::Model::new(&cfg, &*graph, blob)
+        .map_err(|e| ModelError::Blob(e.to_string()))?;
     let buffers: Vec<BufferRecord> = h
         .buffers
         .chunks_exact(BUFFER_RECORD_BYTES)
