@@ -344,6 +344,24 @@ enum SamplingArg {
 
 type AnyResult<T> = Result<T, Box<dyn std::error::Error>>;
 
+/// `println!` that returns the write error instead of panicking: a closed
+/// pipe (`radarloc … | head -1`) or a full disk is the command's error, not
+/// a crash.
+macro_rules! outln {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        writeln!(std::io::stdout().lock(), $($arg)*)
+    }};
+}
+
+/// `print!` that returns the write error (see [`outln`]).
+macro_rules! out {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        write!(std::io::stdout().lock(), $($arg)*)
+    }};
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
@@ -451,6 +469,14 @@ fn main() -> ExitCode {
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
+        // The reader went away (`| head`): stop quietly, as a tool killed by
+        // SIGPIPE would (status 128 + 13).
+        Err(e)
+            if e.downcast_ref::<std::io::Error>()
+                .is_some_and(|e| e.kind() == std::io::ErrorKind::BrokenPipe) =>
+        {
+            ExitCode::from(141)
+        }
         Err(e) => {
             eprintln!("radarloc: {e}");
             ExitCode::FAILURE
@@ -485,7 +511,7 @@ fn cmd_convert(inputs: &[PathBuf], out: &Path, args: GridArgs, gain: f64) -> Any
     let paths = scan_paths(inputs)?;
     let bar = progress(paths.len());
     bar.suspend(|| {
-        println!(
+        outln!(
             "grid {} px × {} m, crossover {}, lookup table {} entries = {} bytes",
             grid.width,
             grid.resolution_m,
@@ -493,13 +519,18 @@ fn cmd_convert(inputs: &[PathBuf], out: &Path, args: GridArgs, gain: f64) -> Any
             lut.len(),
             lut.bytes()
         )
-    });
+    })?;
     bar.suspend(|| {
-        println!(
+        outln!(
             "{:<18} {:>8} {:>4} {:>4} {:>8} {:>10}  rows",
-            "timestamp", "mean", "p99", "max", "nonzero", "time"
+            "timestamp",
+            "mean",
+            "p99",
+            "max",
+            "nonzero",
+            "time"
         )
-    });
+    })?;
     for path in &paths {
         let scan = RadarScan::read_png(path, ScanGeometry::CTS350X)?;
         let c = convert(&lut, &scan, args.crossover)?;
@@ -527,7 +558,7 @@ fn cmd_convert(inputs: &[PathBuf], out: &Path, args: GridArgs, gain: f64) -> Any
             )
         };
         bar.suspend(|| {
-            println!(
+            outln!(
                 "{ts:<18} {:>8.2} {:>4} {:>4} {:>7.1}% {:>8.2}ms  {rows}",
                 s.mean,
                 s.p99,
@@ -535,15 +566,15 @@ fn cmd_convert(inputs: &[PathBuf], out: &Path, args: GridArgs, gain: f64) -> Any
                 100.0 * s.nonzero_share,
                 c.elapsed.as_secs_f64() * 1e3
             )
-        });
+        })?;
         bar.inc(1);
     }
     bar.finish_and_clear();
-    println!(
+    outln!(
         "wrote {} Cartesian images to {}",
         paths.len(),
         out.display()
-    );
+    )?;
     Ok(())
 }
 
@@ -559,7 +590,7 @@ fn cmd_compare(inputs: &[PathBuf], args: GridArgs, sampling: SamplingArg) -> Any
         total = Some(total.map_or(a, |t| t.merge(a)));
     }
     let t = total.ok_or("no scans")?;
-    println!(
+    outln!(
         "W={} r={} crossover={} sampling={:?}: {} px, {:.4}% identical, max |diff| {} LSB",
         args.width,
         args.resolution,
@@ -568,7 +599,7 @@ fn cmd_compare(inputs: &[PathBuf], args: GridArgs, sampling: SamplingArg) -> Any
         t.pixels,
         100.0 * t.identical_share(),
         t.max_abs_diff
-    );
+    )?;
     Ok(())
 }
 
@@ -581,7 +612,7 @@ fn cmd_compare_sdk(inputs: &[PathBuf], args: GridArgs, sdk: &Path) -> AnyResult<
     let values = radarloc_host::frontend::read_sdk_f32(sdk, args.width)?;
     let c = radarloc_host::frontend::compare_with_sdk(&scan, args.grid(), args.crossover, &values)?;
     let a = c.agreement;
-    println!(
+    outln!(
         "W={} r={} crossover={} against {}: {} px, {:.4}% identical, max |diff| {} LSB, {} px ({:.4}%) more than 1 LSB off",
         args.width,
         args.resolution,
@@ -592,17 +623,21 @@ fn cmd_compare_sdk(inputs: &[PathBuf], args: GridArgs, sdk: &Path) -> AnyResult<
         a.max_abs_diff,
         c.over_one_lsb,
         100.0 * c.over_one_lsb as f64 / a.pixels.max(1) as f64
-    );
+    )?;
     if let Some((core, sdk)) = c.centre {
-        println!("centre pixel: core {core}, SDK {sdk}");
+        outln!("centre pixel: core {core}, SDK {sdk}")?;
     }
     if !c.largest.is_empty() {
-        println!("largest differences (row, col: core vs SDK; SDK coordinate's distance to a 1/32 rounding boundary):");
+        outln!("largest differences (row, col: core vs SDK; SDK coordinate's distance to a 1/32 rounding boundary):")?;
         for d in &c.largest {
-            println!(
+            outln!(
                 "  {:>4}, {:>4}: {:>3} vs {:>3}  ({:.1} ULP)",
-                d.row, d.col, d.core, d.sdk, d.boundary_ulps
-            );
+                d.row,
+                d.col,
+                d.core,
+                d.sdk,
+                d.boundary_ulps
+            )?;
         }
     }
     Ok(())
@@ -611,7 +646,7 @@ fn cmd_compare_sdk(inputs: &[PathBuf], args: GridArgs, sdk: &Path) -> AnyResult<
 fn cmd_lut(args: GridArgs) -> AnyResult<()> {
     let grid = args.grid();
     let lut = lut_for(ScanGeometry::CTS350X, grid)?;
-    println!(
+    outln!(
         "W={} r={}: {} entries × 8 B + {} exceptions × 16 B = {} bytes (a full-grid table of the same entries: {} bytes)",
         grid.width,
         grid.resolution_m,
@@ -619,7 +654,7 @@ fn cmd_lut(args: GridArgs) -> AnyResult<()> {
         lut.exception_count(),
         lut.bytes(),
         grid.pixels() * 8
-    );
+    )?;
     Ok(())
 }
 
@@ -650,14 +685,14 @@ fn cmd_inspect(
     };
     if graph {
         let desc = radarloc_host::nn::graph_desc::describe(&cfg);
-        println!("{}", serde_json::to_string_pretty(&desc)?);
+        outln!("{}", serde_json::to_string_pretty(&desc)?)?;
         return Ok(());
     }
     let i = inspect(&cfg);
     if json {
-        println!("{}", serde_json::to_string_pretty(&i)?);
+        outln!("{}", serde_json::to_string_pretty(&i)?)?;
     } else {
-        print!("{}", render(&i, !summary));
+        out!("{}", render(&i, !summary))?;
     }
     Ok(())
 }
@@ -666,12 +701,12 @@ fn cmd_init(preset: &str, seed: u64, out: &Path) -> AnyResult<()> {
     let cfg = find_preset(preset)?;
     let w = Weights::init(&cfg, seed);
     w.save(out)?;
-    println!(
+    outln!(
         "wrote {} tensors of {} (seed {seed}) to {}",
         w.names().count(),
         cfg.name,
         out.display()
-    );
+    )?;
     Ok(())
 }
 
@@ -744,14 +779,14 @@ fn cmd_pack(
     if let Some(path) = report {
         std::fs::write(path, &text).map_err(|e| format!("{}: {e}", path.display()))?;
     } else {
-        print!("{text}");
+        out!("{text}")?;
     }
-    println!(
+    outln!(
         "wrote {} ({} bytes, fingerprint {:#018x})",
         out.display(),
         blob.len(),
         cfg.fingerprint()
-    );
+    )?;
     Ok(())
 }
 
@@ -776,7 +811,7 @@ fn cmd_forward_float(
     res.insert("p_norm", vec![n, 3], p);
     res.insert("log_q", vec![n, 3], q);
     res.save(out)?;
-    println!("{}: {n} images", out.display());
+    outln!("{}: {n} images", out.display())?;
     Ok(())
 }
 
@@ -816,20 +851,20 @@ fn cmd_run_reference(model: &Path, scan: &Path, dump: Option<&Path>) -> AnyResul
     if let Some(dir) = dump {
         let path = dir.join("checksums.txt");
         std::fs::write(&path, &lines).map_err(|e| format!("{}: {e}", path.display()))?;
-        println!(
+        outln!(
             "dumped {} layers to {}",
             int.graph().op_count(),
             dir.display()
-        );
+        )?;
     } else {
-        print!("{lines}");
+        out!("{lines}")?;
     }
-    println!(
+    outln!(
         "scan {}: p = {:?} m, log q = {:?}",
         scan.timestamp_us(),
         p,
         raw.log_q
-    );
+    )?;
     Ok(())
 }
 
@@ -860,7 +895,7 @@ fn cmd_golden(model: &Path, inputs: &[PathBuf], out: &Path) -> AnyResult<()> {
         .collect::<Result<Vec<_>, _>>()?;
     let golden = radarloc_host::golden::make(&blob, &scans)?;
     golden.write(out)?;
-    println!(
+    outln!(
         "{} scans, {} ops each, rows cut after bin {} of {}: {}/scans.bin ({} bytes), {}/golden.bin (blob CRC {:08x})",
         golden.scans.len(),
         golden.scans.first().map_or(0, |s| s.layers.len()),
@@ -870,7 +905,7 @@ fn cmd_golden(model: &Path, inputs: &[PathBuf], out: &Path) -> AnyResult<()> {
         golden.scans_bin().len(),
         out.display(),
         golden.blob_crc,
-    );
+    )?;
     Ok(())
 }
 
@@ -879,14 +914,14 @@ fn cmd_localize(model: &Path, inputs: &[PathBuf]) -> AnyResult<()> {
     let mut loc =
         radarloc_host::localize::open(&bytes).map_err(|e| format!("{}: {e}", model.display()))?;
     let scans = scans_with_sequences(inputs)?;
-    println!(
+    outln!(
         "{} ({} bytes, {}) through the no_std core, {} scans",
         model.display(),
         bytes.len(),
         loc.name(),
         scans.len()
-    );
-    println!(
+    )?;
+    outln!(
         "{:<18} {:>12} {:>12} {:>7} {:>8}  {:>12} {:>12} {:>8}  {:>6} {:>6} {:>6} {:>6} {:>7}",
         "timestamp",
         "northing",
@@ -901,7 +936,7 @@ fn cmd_localize(model: &Path, inputs: &[PathBuf]) -> AnyResult<()> {
         "enc",
         "head",
         "ms"
-    );
+    )?;
     let ms = |d: std::time::Duration| d.as_secs_f64() * 1e3;
     let mut total = radarloc_host::localize::StageTimes::default();
     // Per sequence (in input order): the int8 errors against the ground truth.
@@ -933,7 +968,7 @@ fn cmd_localize(model: &Path, inputs: &[PathBuf]) -> AnyResult<()> {
                     )
                 },
             );
-        println!(
+        outln!(
             "{:<18} {:>12.2} {:>12.2} {:>7.2} {:>8.2}  {truth}  {:>6.2} {:>6.2} {:>6.2} {:>6.2} {:>7.2}{}",
             scan.timestamp_us(),
             t.x,
@@ -946,18 +981,18 @@ fn cmd_localize(model: &Path, inputs: &[PathBuf]) -> AnyResult<()> {
             ms(r.times.head),
             ms(r.times.total()),
             if r.report.is_nominal() { "" } else { "  (off-nominal rows)" }
-        );
+        )?;
         total += r.times;
     }
     let n = scans.len().max(1) as f64;
-    println!(
+    outln!(
         "mean per scan: front end {:.2} ms, attention {:.2} ms, encoder {:.2} ms, head {:.3} ms, total {:.2} ms",
         ms(total.front_end) / n,
         ms(total.attention) / n,
         ms(total.encoder) / n,
         ms(total.head) / n,
         ms(total.total()) / n
-    );
+    )?;
     if !errors.is_empty() {
         let row = |name: &str, v: &[ScanResult]| radarloc_host::eval::Row {
             sequence: name.to_string(),
@@ -968,10 +1003,10 @@ fn cmd_localize(model: &Path, inputs: &[PathBuf]) -> AnyResult<()> {
         let mut rows: Vec<_> = errors.iter().map(|(name, v)| row(name, v)).collect();
         let all: Vec<ScanResult> = errors.iter().flat_map(|(_, v)| v.iter().copied()).collect();
         rows.push(row("all", &all));
-        println!(
+        outln!(
             "\nerrors against gps/ins.csv (translation: Euclidean, rotation: 2·acos|<q, q̂>|)\n{}",
             radarloc_host::eval::table(&rows)
-        );
+        )?;
     }
     Ok(())
 }
@@ -988,15 +1023,15 @@ fn cmd_simulate(cfg: &radarloc_host::sim::SimConfig, out: &Path, threads: usize)
     let mut total = 0;
     for d in &dirs {
         let seq = Sequence::open(d, ScanGeometry::CTS350X)?;
-        println!("{:<32} {:>6} scans", d.display(), seq.len());
+        outln!("{:<32} {:>6} scans", d.display(), seq.len())?;
         total += seq.len();
     }
-    println!(
+    outln!(
         "wrote {total} scans in {} traversals to {} in {secs:.1} s ({:.1} scans/s on {threads} threads); world.json, map.png",
         dirs.len(),
         out.display(),
         total as f64 / secs
-    );
+    )?;
     Ok(())
 }
 
@@ -1013,7 +1048,7 @@ fn cmd_export_inputs(data: &Path, seqs: &[String], preset: &str, out: &Path) -> 
         bar.finish_and_clear();
         let path = out.join(format!("{name}.safetensors"));
         export(&d, &cfg, &path)?;
-        println!("{}: {} scans", path.display(), d.images.len());
+        outln!("{}: {} scans", path.display(), d.images.len())?;
     }
     Ok(())
 }
@@ -1024,14 +1059,14 @@ fn cmd_scan_stats(inputs: &[PathBuf]) -> AnyResult<()> {
         .map(|p| RadarScan::read_png(p, ScanGeometry::CTS350X))
         .collect::<Result<Vec<_>, _>>()?;
     let stats = radarloc_host::sim::stats::ScanStats::of(&scans);
-    print!(
+    out!(
         "{}",
         stats.table(
             "these",
             &radarloc_host::sim::stats::ScanStats::REAL,
             "real (shared/reference)"
         )
-    );
+    )?;
     Ok(())
 }
 
@@ -1065,7 +1100,7 @@ fn cmd_montage(out: &Path, inputs: &[PathBuf]) -> AnyResult<()> {
         x0 += iw + gap;
     }
     write_grey_png(out, &pixels, w as u32, h as u32)?;
-    println!("wrote {} ({w}×{h})", out.display());
+    outln!("wrote {} ({w}×{h})", out.display())?;
     Ok(())
 }
 
@@ -1117,7 +1152,7 @@ fn cmd_train(a: &TrainArgs) -> AnyResult<()> {
     } else {
         Trainer::new(cfg, &train)?
     };
-    println!(
+    outln!(
         "training {} on {} scans of {} sequences ({} epochs, batch {}×4, lr {})",
         model.name,
         train.iter().map(|d| d.images.len()).sum::<usize>(),
@@ -1125,7 +1160,7 @@ fn cmd_train(a: &TrainArgs) -> AnyResult<()> {
         a.epochs,
         a.batch,
         a.lr
-    );
+    )?;
     let bar = ProgressBar::new(0);
     bar.set_style(
         ProgressStyle::with_template(
@@ -1147,14 +1182,17 @@ fn cmd_train(a: &TrainArgs) -> AnyResult<()> {
         }
         // Printed as each epoch ends, above the bar, so a log file (where
         // the bar is hidden) shows the run's progress too.
-        TrainEvent::Epoch(e) => bar.suspend(|| println!("{}", epoch_line(e))),
+        // (A write error here cannot stop the run; the checkpoint is the record.)
+        TrainEvent::Epoch(e) => bar.suspend(|| {
+            let _ = outln!("{}", epoch_line(e));
+        }),
     })?;
     bar.finish_and_clear();
-    println!(
+    outln!(
         "{:.0} s; weights in {}",
         start.elapsed().as_secs_f64(),
         a.out.join("weights.safetensors").display()
-    );
+    )?;
     Ok(())
 }
 
@@ -1260,11 +1298,11 @@ fn cmd_eval(
         extend(&mut all.nn, &r.nn);
     }
     rows.push(Row::of("all", &all));
-    print!("{}", table(&rows));
+    out!("{}", table(&rows))?;
     let cost = nn.as_ref().map(|db| db.cost());
     if let Some(c) = cost {
         let i = inspect(&cfg);
-        println!(
+        outln!(
             "NN baseline: {} database images ({:.1} MiB: u8 image + pose each), {:.1} M MACs per query; \
              {} ({:.1} KiB of weights, {:.2} M MACs per scan, the same whatever the route length)",
             c.images,
@@ -1273,7 +1311,7 @@ fn cmd_eval(
             cfg.name,
             i.weight_flash_bytes as f64 / 1024.0,
             i.total_macs as f64 / 1e6
-        );
+        )?;
     }
     if let Some(dir) = out {
         radarloc_host::plots::error_cdfs(&dir.join("error-cdf.png"), &result_sets(&all))?;
@@ -1282,7 +1320,7 @@ fn cmd_eval(
             dir.join("results.json"),
             serde_json::to_string_pretty(&summary)?,
         )?;
-        println!("plots and results.json in {}", dir.display());
+        outln!("plots and results.json in {}", dir.display())?;
     }
     Ok(())
 }
