@@ -45,8 +45,8 @@ enum Command {
         #[command(flatten)]
         grid: GridArgs,
         /// Display gain of the written PNGs: pixel = clip(rint(gain·value))
-        /// (the shared reference picture uses 2). The summary is of the raw image.
-        #[arg(long, default_value_t = 1.0)]
+        /// (the shared reference picture uses 2; 0.001 to 10⁶). The summary is of the raw image.
+        #[arg(long, default_value_t = 1.0, value_parser = parse_gain)]
         gain: f64,
     },
     /// Put grey PNGs side by side (same height) into one picture.
@@ -319,15 +319,36 @@ struct TrainArgs {
 
 #[derive(clap::Args, Debug, Clone, Copy)]
 struct GridArgs {
-    /// Cartesian width in pixels.
-    #[arg(long, default_value_t = 256)]
+    /// Cartesian width in pixels (1 to 512).
+    #[arg(long, default_value_t = 256,
+          value_parser = clap::value_parser!(u16).range(1..=i64::from(radarloc_core::MAX_GRID_WIDTH)))]
     width: u16,
-    /// Metres per pixel.
-    #[arg(long, default_value_t = 0.5)]
+    /// Metres per pixel (0.001 to 1000).
+    #[arg(long, default_value_t = 0.5, value_parser = parse_resolution)]
     resolution: f64,
     /// Interpolate across the azimuth wrap (last row ↔ first row).
     #[arg(long)]
     crossover: bool,
+}
+
+/// A finite number in `lo..=hi`, or a message naming the range.
+fn parse_in_range(s: &str, lo: f64, hi: f64) -> Result<f64, String> {
+    let v: f64 = s
+        .parse()
+        .map_err(|e| format!("{s:?} is not a number: {e}"))?;
+    if v.is_finite() && (lo..=hi).contains(&v) {
+        Ok(v)
+    } else {
+        Err(format!("{s} is outside {lo}..={hi}"))
+    }
+}
+
+fn parse_resolution(s: &str) -> Result<f64, String> {
+    parse_in_range(s, 1e-3, 1e3)
+}
+
+fn parse_gain(s: &str) -> Result<f64, String> {
+    parse_in_range(s, 1e-3, 1e6)
 }
 
 impl GridArgs {
