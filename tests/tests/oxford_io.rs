@@ -288,6 +288,36 @@ fn bad_csv_files_name_line_and_column() {
         ),
         "{e}"
     );
+    // NaN, infinities and extreme timestamps parse, but are no measurement.
+    for (column, text) in [(7, "NaN"), (13, "inf"), (8, "-inf")] {
+        let e = with(&|l| {
+            let mut f: Vec<String> = l[2].split(',').map(String::from).collect();
+            f[column - 1] = text.into();
+            l[2] = f.join(",");
+        });
+        assert!(
+            matches!(e, OxfordError::Parse { line: 3, column: c, .. } if c == column),
+            "{text}: {e}"
+        );
+        assert!(e.to_string().contains("not a finite number"), "{e}");
+    }
+    let e = with(&|l| {
+        let mut f: Vec<String> = l[2].split(',').map(String::from).collect();
+        f[0] = "9223372036854775807".into();
+        l[2] = f.join(",");
+    });
+    assert!(
+        matches!(
+            e,
+            OxfordError::Parse {
+                line: 3,
+                column: 1,
+                ..
+            }
+        ),
+        "{e}"
+    );
+    assert!(e.to_string().contains("1970–2100"), "{e}");
     let e = with(&|l| l.swap(4, 5));
     assert!(matches!(e, OxfordError::NonMonotonic { row: 6, .. }), "{e}");
     let e = expect_err(read_csv::<GpsRecord>(&dir.path().join("missing.csv")));

@@ -27,21 +27,70 @@ pub struct Fields<'a> {
     columns: &'static [&'static str],
 }
 
+/// A value a CSV field holds, with what makes it acceptable beyond parsing.
+pub trait FieldValue: FromStr {
+    /// Why the parsed value is not acceptable, if it is not.
+    fn reject(&self) -> Option<&'static str> {
+        None
+    }
+}
+
+impl FieldValue for f64 {
+    fn reject(&self) -> Option<&'static str> {
+        // NaN and infinities parse, but no measurement is one.
+        (!self.is_finite()).then_some("not a finite number")
+    }
+}
+
+impl FieldValue for i64 {}
+impl FieldValue for u32 {}
+impl FieldValue for u8 {}
+impl FieldValue for u16 {}
+
+/// Timestamps (UNIX µs) must lie in 1970–2100: anything else is a
+/// corrupt field (an extreme one made ground truth of 10²¹ m).
+pub const TIMESTAMP_RANGE_US: std::ops::RangeInclusive<i64> = 0..=4_102_444_800_000_000;
+
 impl Fields<'_> {
-    /// Column `index` (0-based) parsed as `T`.
-    pub fn get<T: FromStr>(&self, index: usize) -> Result<T>
+    /// Column `index` (0-based) parsed as `T` (finite, for numbers).
+    pub fn get<T: FieldValue>(&self, index: usize) -> Result<T>
     where
         T::Err: std::fmt::Display,
     {
         let text = self.record.get(index).unwrap_or("");
-        text.trim().parse().map_err(|e: T::Err| OxfordError::Parse {
+        let err = |reason: String| OxfordError::Parse {
             path: self.path.to_owned(),
             line: self.line,
             column: index + 1,
             name: self.columns.get(index).copied().unwrap_or("?"),
             text: text.to_owned(),
-            reason: e.to_string(),
-        })
+            reason,
+        };
+        let v: T = text
+            .trim()
+            .parse()
+            .map_err(|e: T::Err| err(e.to_string()))?;
+        match v.reject() {
+            Some(reason) => Err(err(reason.to_string())),
+            None => Ok(v),
+        }
+    }
+
+    /// Column `index` as a timestamp (µs, within [`TIMESTAMP_RANGE_US`]).
+    pub fn timestamp(&self, index: usize) -> Result<i64> {
+        let t: i64 = self.get(index)?;
+        if TIMESTAMP_RANGE_US.contains(&t) {
+            Ok(t)
+        } else {
+            Err(OxfordError::Parse {
+                path: self.path.to_owned(),
+                line: self.line,
+                column: index + 1,
+                name: self.columns.get(index).copied().unwrap_or("?"),
+                text: t.to_string(),
+                reason: "timestamp outside 1970–2100".into(),
+            })
+        }
     }
 
     /// Column `index` as text.

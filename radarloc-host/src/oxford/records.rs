@@ -61,7 +61,7 @@ impl CsvRecord for InsRecord {
 
     fn parse(f: &Fields<'_>) -> Result<Self> {
         Ok(Self {
-            timestamp: f.get(0)?,
+            timestamp: f.timestamp(0)?,
             ins_status: f.text(1),
             latitude: f.get(2)?,
             longitude: f.get(3)?,
@@ -151,7 +151,7 @@ impl CsvRecord for GpsRecord {
 
     fn parse(f: &Fields<'_>) -> Result<Self> {
         Ok(Self {
-            timestamp: f.get(0)?,
+            timestamp: f.timestamp(0)?,
             num_satellites: f.get(1)?,
             latitude: f.get(2)?,
             longitude: f.get(3)?,
@@ -230,16 +230,16 @@ impl CsvRecord for OdometryRecord {
 
     fn parse(f: &Fields<'_>) -> Result<Self> {
         Ok(Self {
-            source_timestamp: f.get(0)?,
-            destination_timestamp: f.get(1)?,
+            source_timestamp: f.timestamp(0)?,
+            destination_timestamp: f.timestamp(1)?,
             x: f.get(2)?,
             y: f.get(3)?,
             z: f.get(4)?,
             roll: f.get(5)?,
             pitch: f.get(6)?,
             yaw: f.get(7)?,
-            source_radar_timestamp: f.get(8)?,
-            destination_radar_timestamp: f.get(9)?,
+            source_radar_timestamp: f.timestamp(8)?,
+            destination_radar_timestamp: f.timestamp(9)?,
         })
     }
 
