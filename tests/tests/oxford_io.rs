@@ -222,6 +222,19 @@ fn bad_scan_contents_name_the_row() {
         ),
         "{e}"
     );
+
+    // Named as the dataset names scans, but by another timestamp.
+    let first = scan.timestamp_us();
+    let png = scan.encode_png();
+    let name = format!("{}.png", first + 1);
+    let e = expect_err(RadarScan::decode_png(&png, Path::new(&name), G));
+    assert!(
+        matches!(e, OxfordError::NameMismatch { named, first_row, .. }
+            if named == first + 1 && first_row == first),
+        "{e}"
+    );
+    let own = format!("{first}.png");
+    assert!(RadarScan::decode_png(&png, Path::new(&own), G).is_ok());
 }
 
 #[test]
@@ -390,6 +403,6 @@ fn bad_timestamp_files_and_sequences() {
     let seq = Sequence::open(&seq_dir, G).unwrap();
     assert!(matches!(
         expect_err(seq.read_scan(0)),
-        OxfordError::Scan { .. }
+        OxfordError::NameMismatch { named, first_row, .. } if named == first && first_row == last
     ));
 }

@@ -73,6 +73,17 @@ pub enum OxfordError {
         /// The one before it.
         previous: i64,
     },
+    /// A scan PNG named by a timestamp (as the dataset names them) whose
+    /// first row carries another one.
+    #[error("{path}: named {named} but its first row's timestamp is {first_row}")]
+    NameMismatch {
+        /// The file.
+        path: PathBuf,
+        /// The timestamp in its name.
+        named: i64,
+        /// The first row's timestamp.
+        first_row: i64,
+    },
     /// A CSV header that is not the dataset's.
     #[error("{path}: line 1: header {found:?}, expected {expected:?}")]
     Header {

@@ -134,6 +134,7 @@ impl RadarScan {
         let mut raw = vec![0; geometry.scan_bytes()];
         reader.next_frame(&mut raw).map_err(png_err)?;
         check_rows(&raw, path, &geometry)?;
+        check_name(&raw, path)?;
         Self::from_raw(raw, geometry).map_err(|e| OxfordError::Scan {
             path: path.to_owned(),
             message: e.to_string(),
@@ -164,6 +165,30 @@ impl RadarScan {
     pub fn write_png(&self, path: &Path) -> Result<()> {
         std::fs::write(path, self.encode_png()).map_err(|e| OxfordError::io(path, e))
     }
+}
+
+/// A file named `<timestamp>.png`, as the dataset names scans, must carry
+/// that timestamp in its first row (other names are not checked).
+fn check_name(raw: &[u8], path: &Path) -> Result<()> {
+    let Some(named) = path
+        .file_stem()
+        .and_then(|s| s.to_str())
+        .and_then(|s| s.parse::<i64>().ok())
+    else {
+        return Ok(());
+    };
+    let first_row = raw
+        .get(..8)
+        .and_then(|b| <[u8; 8]>::try_from(b).ok())
+        .map_or(named, i64::from_le_bytes);
+    if first_row != named {
+        return Err(OxfordError::NameMismatch {
+            path: path.to_owned(),
+            named,
+            first_row,
+        });
+    }
+    Ok(())
 }
 
 /// Encoder angles in range, row timestamps non-decreasing.

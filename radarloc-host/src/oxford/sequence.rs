@@ -140,21 +140,14 @@ impl Sequence {
             .join(format!("{timestamp}.png"))
     }
 
-    /// Reads scan `index`, checking its file name is its first row's timestamp.
+    /// Reads scan `index` (`RadarScan::read_png` checks that its file name,
+    /// the listed timestamp, is its first row's timestamp).
     pub fn read_scan(&self, index: usize) -> Result<RadarScan> {
         let stamp = self.scans.get(index).ok_or_else(|| OxfordError::Scan {
             path: self.dir.join(Self::TIMESTAMPS),
             message: format!("no scan {index} (the sequence has {})", self.scans.len()),
         })?;
-        let path = self.scan_path(stamp.timestamp);
-        let scan = RadarScan::read_png(&path, self.geometry)?;
-        if scan.timestamp_us() != stamp.timestamp {
-            return Err(OxfordError::Scan {
-                path,
-                message: format!("first row's timestamp is {}", scan.timestamp_us()),
-            });
-        }
-        Ok(scan)
+        RadarScan::read_png(&self.scan_path(stamp.timestamp), self.geometry)
     }
 
     /// The INS records, if the sequence has `gps/ins.csv`.
