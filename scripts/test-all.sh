@@ -34,6 +34,10 @@ RADARLOC="$PWD/target/release/radarloc" OMP_NUM_THREADS=1 \
 # with gcc against both.
 bash scripts/capi.sh
 
+# Miri (nightly, skipped with a message where there is none): the C API's
+# hostile-caller tests under Stacked and Tree Borrows.
+bash scripts/miri.sh
+
 # On-target conformance on emulated Cortex-M4F and Cortex-M7 (QEMU), the
 # no-panic link check, a mutated build that must fail, and the cost table.
 if ! command -v qemu-system-arm >/dev/null; then
