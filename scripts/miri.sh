@@ -1,9 +1,11 @@
 #!/usr/bin/env bash
 # Miri on the C API's hostile-caller tests (radarloc-capi/tests/robustness.rs:
 # any int to radarloc_status_name, SIZE_MAX lengths, a failed re-init of a
-# live context on the same arena): Stacked Borrows on all of them, Tree
-# Borrows on the re-init one (about 6 and 2 minutes). Needs a nightly
-# toolchain with the miri component; without one it says so and skips.
+# live context on the same arena): Stacked Borrows on all of them (about
+# 6.5 minutes: each blob validation is ~1.5 min under Miri). Tree Borrows
+# takes over 25 minutes for the re-init test alone, so it runs only with
+# RADARLOC_MIRI_TREE=1. Needs a nightly toolchain with the miri
+# component; without one it says so and skips.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -20,6 +22,10 @@ fi
 echo "== Miri, Stacked Borrows: the C API robustness tests"
 MIRIFLAGS="-Zmiri-disable-isolation" \
   cargo +nightly miri test -p radarloc-capi --test robustness -- --test-threads 1
-echo "== Miri, Tree Borrows: re-initialising a live context"
-MIRIFLAGS="-Zmiri-disable-isolation -Zmiri-tree-borrows" \
-  cargo +nightly miri test -p radarloc-capi --test robustness -- --test-threads 1 a_failed_reinit
+if [ "${RADARLOC_MIRI_TREE:-0}" = 1 ]; then
+  echo "== Miri, Tree Borrows: re-initialising a live context"
+  MIRIFLAGS="-Zmiri-disable-isolation -Zmiri-tree-borrows" \
+    cargo +nightly miri test -p radarloc-capi --test robustness -- --test-threads 1 a_failed_reinit
+else
+  echo "Tree Borrows not run (RADARLOC_MIRI_TREE=1 runs it: 25+ minutes)"
+fi
