@@ -6,7 +6,7 @@
 # than one 2-thread process, and one leaves a core for other work).
 # Resumable: run it again after a stop.
 #
-#   bash scripts/train-torch.sh DATASET INPUTS OUT [ARM ...]     (default: gp)
+#   bash scripts/train-torch.sh DATASET INPUTS OUT [ARM ...]     (default: gp; also total, gp16)
 #
 # DATASET is `radarloc simulate --out DATASET --validation 1 --extra-train 5`
 # (the default 5 + 5 traversals, one validation traversal, five more
@@ -30,14 +30,17 @@ for s in $TRAIN $VAL; do
 done
 
 common=(--graph "$out/micro.json" --inputs "$inputs" --train $TRAIN --val "$VAL"
-        --epochs 40 --steps-per-epoch 1500 --samples-per-batch 4 --scans-per-sample 4 --skip 2
+        --epochs 36 --steps-per-epoch 1500 --samples-per-batch 4 --scans-per-sample 4 --skip 2
         --lr 1e-3 --lr-min 1e-5 --warmup-steps 1000 --schedule cosine --threads 1 --resume)
 export PYTHONPATH="$PWD/python${PYTHONPATH:+:$PYTHONPATH}" OMP_NUM_THREADS=1
 for arm in "${arms[@]}"; do
   case $arm in
     gp) extra=() ;;
     total) extra=(--geometric --rel-log-weight-min 0) ;;
-    *) echo "unknown arm $arm (gp, total)"; exit 2 ;;
+    # L_gp on 16 independent scans a batch instead of 4 samples of 4
+    # consecutive ones (the relative term needs those; L_gp does not).
+    gp16) extra=(--samples-per-batch 16 --scans-per-sample 1) ;;
+    *) echo "unknown arm $arm (gp, total, gp16)"; exit 2 ;;
   esac
   python3 -m radarloc_train.train "${common[@]}" "${extra[@]}" --out "$out/$arm" > "$out/$arm.log" 2>&1 &
 done
