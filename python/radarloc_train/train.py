@@ -285,6 +285,21 @@ def run(cfg: TrainConfig, resume: bool = False, max_epochs_this_run: int | None 
     return state
 
 
+# TrainConfig fields that are plain command-line numbers.
+INT_OPTIONS = (
+    "epochs",
+    "steps_per_epoch",
+    "samples_per_batch",
+    "scans_per_sample",
+    "skip",
+    "warmup_steps",
+    "seed",
+    "val_every",
+    "threads",
+)
+FLOAT_OPTIONS = ("lr", "lr_min", "step_drop_at", "step_factor", "weight_decay")
+
+
 def parse(argv: list[str] | None = None) -> tuple[TrainConfig, bool]:
     a = argparse.ArgumentParser(prog="python -m radarloc_train.train", description=__doc__.split("\n\n")[0])
     a.add_argument("--graph", required=True, help="graph JSON (`radarloc inspect --preset P --graph`) or a preset name")
@@ -294,19 +309,9 @@ def parse(argv: list[str] | None = None) -> tuple[TrainConfig, bool]:
     a.add_argument("--out", required=True, help="checkpoint folder")
     a.add_argument("--resume", action="store_true", help="continue the checkpoint in --out")
     d = TrainConfig(graph="", inputs="", train=[], val=None, out="")
-    for f in (
-        "epochs",
-        "steps_per_epoch",
-        "samples_per_batch",
-        "scans_per_sample",
-        "skip",
-        "warmup_steps",
-        "seed",
-        "val_every",
-        "threads",
-    ):
+    for f in INT_OPTIONS:
         a.add_argument("--" + f.replace("_", "-"), type=int, default=getattr(d, f))
-    for f in ("lr", "lr_min", "step_drop_at", "step_factor", "weight_decay"):
+    for f in FLOAT_OPTIONS:
         a.add_argument("--" + f.replace("_", "-"), type=float, default=getattr(d, f))
     a.add_argument("--rel-log-weight-min", type=float, default=None, help="floor on β_rel, γ_rel")
     a.add_argument("--schedule", choices=["cosine", "step"], default=d.schedule)
@@ -325,25 +330,7 @@ def parse(argv: list[str] | None = None) -> tuple[TrainConfig, bool]:
         hemisphere=not ns.no_hemisphere,
         bf16=not ns.fp32,
         rel_log_weight_min=ns.rel_log_weight_min,
-        **{
-            f: getattr(ns, f)
-            for f in (
-                "epochs",
-                "steps_per_epoch",
-                "samples_per_batch",
-                "scans_per_sample",
-                "skip",
-                "warmup_steps",
-                "seed",
-                "val_every",
-                "threads",
-                "lr",
-                "lr_min",
-                "step_drop_at",
-                "step_factor",
-                "weight_decay",
-            )
-        },
+        **{f: getattr(ns, f) for f in INT_OPTIONS + FLOAT_OPTIONS},
     )
     return cfg, ns.resume
 
