@@ -16,13 +16,19 @@ use radarloc_core::{CartesianGrid, ScanGeometry};
 use radarloc_host::frontend::{compare_with_sdk, read_sdk_f32};
 use radarloc_host::oxford::RadarScan;
 
-/// Where the shared reference lives (`RADARLOC_SDK_REFERENCE` overrides).
+/// Where the shared reference lives: `RADARLOC_SDK_REFERENCE`, else
+/// `../shared/reference/oxford-sdk` beside the checkout, else the
+/// workplace's `/work/shared/reference/oxford-sdk`.
 fn reference_dir() -> PathBuf {
-    std::env::var_os("RADARLOC_SDK_REFERENCE")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| {
-            PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../shared/reference/oxford-sdk")
-        })
+    if let Some(dir) = std::env::var_os("RADARLOC_SDK_REFERENCE") {
+        return PathBuf::from(dir);
+    }
+    let beside =
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../shared/reference/oxford-sdk");
+    if beside.exists() {
+        return beside;
+    }
+    PathBuf::from("/work/shared/reference/oxford-sdk")
 }
 
 const SCAN: &str = "1547131046353776";
