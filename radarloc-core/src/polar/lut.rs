@@ -101,6 +101,14 @@ impl Image {
         )
     }
 
+    /// Image row and column of this image of (p, q) on a grid of `width`:
+    /// row 0 is +x, columns grow with +y; (W−1) ∓ h is even by construction.
+    pub(crate) const fn pixel(&self, width: u16, p: i32, q: i32) -> (i32, i32) {
+        let w1 = width as i32 - 1;
+        let (xh, yh) = self.half_coords(p, q);
+        ((w1 - xh) / 2, (w1 + yh) / 2)
+    }
+
     /// Whether φ grows along the image's azimuth (entries visited front to back).
     pub(crate) const fn ascending(&self) -> bool {
         self.sign > 0
@@ -421,11 +429,11 @@ impl<'a> PolarLut<'a> {
     fn place(&self, a: u8, b: u8, i: usize, v: i32, range_q5: u32) -> Option<Sample> {
         let image = IMAGES.get(i)?;
         let parity = i32::from(self.grid.width.is_multiple_of(2));
-        let w1 = i32::from(self.grid.width) - 1;
-        let (xh, yh) = image.half_coords(2 * i32::from(a) + parity, 2 * i32::from(b) + parity);
-        // Row 0 is +x, column grows with +y; (W−1) ∓ h is even by construction.
-        let row = (w1 - xh) / 2;
-        let col = (w1 + yh) / 2;
+        let (row, col) = image.pixel(
+            self.grid.width,
+            2 * i32::from(a) + parity,
+            2 * i32::from(b) + parity,
+        );
         let index = usize::try_from(row).ok()? * usize::from(self.grid.width)
             + usize::try_from(col).ok()?;
         Some(Sample {
@@ -523,12 +531,11 @@ fn pixel_coords(
     p: i32,
     q: i32,
 ) -> Result<[Coords; 8], Error> {
-    let w1 = i32::from(grid.width) - 1;
     let mut out = [(0.0, 0.0, 0.0); 8];
     for (slot, image) in out.iter_mut().zip(IMAGES.iter()) {
-        let (xh, yh) = image.half_coords(p, q);
-        let row = u16::try_from((w1 - xh) / 2).map_err(|_| Error::LutUnrepresentable)?;
-        let col = u16::try_from((w1 + yh) / 2).map_err(|_| Error::LutUnrepresentable)?;
+        let (row, col) = image.pixel(grid.width, p, q);
+        let row = u16::try_from(row).map_err(|_| Error::LutUnrepresentable)?;
+        let col = u16::try_from(col).map_err(|_| Error::LutUnrepresentable)?;
         let (x, y) = pixel_xy(grid, row, col);
         *slot = (
             axes.range_q5(x, y),
