@@ -103,10 +103,15 @@ impl Fields<'_> {
 /// every line, every field and strictly growing timestamps.
 pub fn read_csv<R: CsvRecord>(path: &Path) -> Result<Vec<R>> {
     let file = std::fs::File::open(path).map_err(|e| OxfordError::io(path, e))?;
+    parse_csv(std::io::BufReader::new(file), path)
+}
+
+/// [`read_csv`] on any reader (e.g. bytes in memory); `path` names it in errors.
+pub fn parse_csv<R: CsvRecord>(data: impl std::io::Read, path: &Path) -> Result<Vec<R>> {
     let mut reader = csv::ReaderBuilder::new()
         .has_headers(false)
         .flexible(true)
-        .from_reader(std::io::BufReader::new(file));
+        .from_reader(data);
     let mut records = reader.records();
     let header = match records.next() {
         Some(h) => h.map_err(|e| csv_error(path, e))?,
@@ -169,7 +174,7 @@ pub fn write_csv<R: CsvRecord>(path: &Path, records: &[R]) -> Result<()> {
 fn csv_error(path: &Path, e: csv::Error) -> OxfordError {
     match e.into_kind() {
         csv::ErrorKind::Io(source) => OxfordError::io(path, source),
-        other => OxfordError::Scan {
+        other => OxfordError::Csv {
             path: path.to_owned(),
             message: format!("{other:?}"),
         },

@@ -132,6 +132,15 @@ pub enum OxfordError {
         /// What the file covers.
         coverage: String,
     },
+    /// A CSV file the CSV reader cannot read (text that is not UTF-8, a
+    /// malformed record).
+    #[error("{path}: {message}")]
+    Csv {
+        /// The file.
+        path: PathBuf,
+        /// What the reader says.
+        message: String,
+    },
     /// A scan file whose name is not its first row's timestamp, or that is
     /// listed but missing.
     #[error("{path}: {message}")]

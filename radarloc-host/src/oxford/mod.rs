@@ -9,10 +9,11 @@ mod records;
 mod scan;
 mod sequence;
 
-pub use csvfile::{read_csv, write_csv, CsvRecord, Fields};
+pub use csvfile::{parse_csv, read_csv, write_csv, CsvRecord, Fields};
 pub use error::{OxfordError, Result};
 pub use records::{
-    read_timestamps, write_timestamps, GpsRecord, InsRecord, OdometryRecord, ScanTimestamp,
+    parse_timestamps, read_timestamps, write_timestamps, GpsRecord, InsRecord, OdometryRecord,
+    ScanTimestamp,
 };
 pub use scan::{encode_grey, write_grey_png, RadarScan, RowMeta};
 pub use sequence::{wrap_angle, GlobalPose, Sequence};

@@ -275,6 +275,11 @@ pub struct ScanTimestamp {
 /// Reads `radar.timestamps` (strictly growing timestamps).
 pub fn read_timestamps(path: &Path) -> Result<Vec<ScanTimestamp>> {
     let text = std::fs::read_to_string(path).map_err(|e| OxfordError::io(path, e))?;
+    parse_timestamps(&text, path)
+}
+
+/// [`read_timestamps`] on text in memory; `path` names it in errors.
+pub fn parse_timestamps(text: &str, path: &Path) -> Result<Vec<ScanTimestamp>> {
     let mut out: Vec<ScanTimestamp> = Vec::new();
     for (i, line) in text.lines().enumerate() {
         let number = i as u64 + 1;

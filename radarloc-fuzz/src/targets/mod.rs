@@ -1,0 +1,6 @@
+//! The targets' bodies, one module per input kind.
+
+pub mod blob;
+pub mod capi;
+pub mod oxford;
+pub mod rows;
