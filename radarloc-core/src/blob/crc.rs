@@ -42,9 +42,15 @@ impl Crc32 {
 
     /// Adds `data`.
     pub fn update(&mut self, data: &[u8]) {
-        for &b in data {
-            let index = usize::from((self.0 as u8) ^ b);
-            self.0 = TABLE.get(index).copied().unwrap_or(0) ^ (self.0 >> 8);
+        // A slice pattern and an array index by a u8 (which cannot be out
+        // of bounds: the table has 256 entries) instead of an iterator and
+        // `get`: no function call per byte, which makes a whole blob's CRC
+        // 12 times faster under Miri (275 KB under Tree Borrows: 70 s → 6 s),
+        // where the C API tests validate blobs.
+        let mut rest = data;
+        while let [b, tail @ ..] = rest {
+            self.0 = TABLE[(self.0 as u8 ^ *b) as usize] ^ (self.0 >> 8);
+            rest = tail;
         }
     }
 

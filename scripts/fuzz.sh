@@ -1,0 +1,56 @@
+#!/usr/bin/env bash
+# libFuzzer on every fuzz target (fuzz/, cargo-fuzz, nightly, ASan).
+#
+#   bash scripts/fuzz.sh                 # CI: SECONDS=10 per target from the seed corpora
+#   SECONDS_PER_TARGET=1800 bash scripts/fuzz.sh campaign
+#                                        # the long campaign: keeps fuzz/corpus, writes
+#                                        # docs/fuzz/libfuzzer-campaign.tsv
+#
+# The stable-Rust campaign of the same targets runs in `cargo test`
+# (radarloc-fuzz/tests/bounded_campaign.rs) and as `radarloc-fuzz run`.
+# Without a nightly toolchain this says so and skips.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+mode=${1:-ci}
+per=${SECONDS_PER_TARGET:-10}
+targets=(blob blob_resigned rows capi oxford_csv radar_png)
+
+if ! rustup toolchain list | grep -q '^nightly'; then
+  echo "SKIPPED libFuzzer: no nightly toolchain (cargo-fuzz needs one); the stable campaign ran in cargo test"
+  exit 0
+fi
+if ! command -v cargo-fuzz >/dev/null; then
+  cargo install cargo-fuzz --locked --version 0.13.2
+fi
+cargo build --release -p radarloc-fuzz --bin radarloc-fuzz
+if [ "$mode" = campaign ]; then
+  corpus=$PWD/fuzz/corpus
+  mkdir -p docs/fuzz
+  stats=docs/fuzz/libfuzzer-campaign.tsv
+  printf 'target\tseconds\texecutions\tcov\tft\tcorpus\n' > "$stats"
+else
+  corpus=$(mktemp -d)
+  trap 'rm -rf "$corpus"' EXIT
+fi
+target/release/radarloc-fuzz seed --out "$corpus" >/dev/null
+(cd fuzz && cargo +nightly fuzz build -O)
+for t in "${targets[@]}"; do
+  log=$(mktemp)
+  # -rss_limit_mb: a reader that allocates from an untrusted size fails here.
+  if ! (cd fuzz && cargo +nightly fuzz run -O "$t" "$corpus/$t" -- \
+        -max_total_time="$per" -rss_limit_mb=2048 -print_final_stats=1 -seed=1) > "$log" 2>&1; then
+    tail -40 "$log"
+    echo "libFuzzer found a crash in $t (artifact under fuzz/artifacts/$t)"
+    exit 1
+  fi
+  execs=$(awk '/stat::number_of_executed_units/ { print $2 }' "$log")
+  line=$(grep -E '^#[0-9]+.*(DONE|cov:)' "$log" | tail -1)
+  cov=$(sed -E 's/.*cov: ([0-9]+).*/\1/' <<< "$line")
+  ft=$(sed -E 's/.*ft: ([0-9]+).*/\1/' <<< "$line")
+  files=$(sed -E 's/.*corp: ([0-9]+).*/\1/' <<< "$line")
+  echo "libFuzzer $t: $execs executions in $per s, cov $cov, ft $ft, corpus $files inputs, no crash"
+  if [ "$mode" = campaign ]; then
+    printf '%s\t%s\t%s\t%s\t%s\t%s\n' "$t" "$per" "$execs" "$cov" "$ft" "$files" >> "$stats"
+  fi
+  rm -f "$log"
+done
