@@ -1,11 +1,10 @@
 #!/usr/bin/env bash
 # Miri on the C API's hostile-caller tests (radarloc-capi/tests/robustness.rs:
 # any int to radarloc_status_name, SIZE_MAX lengths, a failed re-init of a
-# live context on the same arena): Stacked Borrows on all of them (about
-# 6.5 minutes: each blob validation is ~1.5 min under Miri). Tree Borrows
-# takes over 25 minutes for the re-init test alone, so it runs only with
-# RADARLOC_MIRI_TREE=1. Needs a nightly toolchain with the miri
-# component; without one it says so and skips.
+# live context on the same arena, each init validating the whole shipped
+# blob through the interpreter's model and binding the arena), under
+# Stacked Borrows and under Tree Borrows (see below). Needs a nightly
+# toolchain with the miri component; without one it says so and skips.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -20,12 +19,12 @@ if ! cargo +nightly miri --version >/dev/null 2>&1; then
   fi
 fi
 echo "== Miri, Stacked Borrows: the C API robustness tests"
-MIRIFLAGS="-Zmiri-disable-isolation" \
-  cargo +nightly miri test -p radarloc-capi --test robustness -- --test-threads 1
-if [ "${RADARLOC_MIRI_TREE:-0}" = 1 ]; then
-  echo "== Miri, Tree Borrows: re-initialising a live context"
-  MIRIFLAGS="-Zmiri-disable-isolation -Zmiri-tree-borrows" \
-    cargo +nightly miri test -p radarloc-capi --test robustness -- --test-threads 1 a_failed_reinit
-else
-  echo "Tree Borrows not run (RADARLOC_MIRI_TREE=1 runs it: 25+ minutes)"
-fi
+cargo +nightly miri test -p radarloc-capi --test robustness -- --test-threads 1
+# Tree Borrows is slower here (the three tests: 28 min on this machine, 16
+# of them CPU, all passing): CI runs the two that validate one blob;
+# RADARLOC_MIRI_TREE=all adds the re-init test (three validations).
+echo "== Miri, Tree Borrows: the C API robustness tests"
+filter=(status_name lengths)
+[ "${RADARLOC_MIRI_TREE:-}" = all ] && filter=()
+MIRIFLAGS="-Zmiri-tree-borrows" \
+  cargo +nightly miri test -p radarloc-capi --test robustness -- --test-threads 1 "${filter[@]}"

@@ -7,9 +7,9 @@
 #   bash scripts/ship-micro.sh WEIGHTS DATASET
 #
 # DATASET is `radarloc simulate --out DATASET --validation 1 --extra-train 5`.
-# The blob is calibrated on the first training traversal; the calibration
-# percentile is chosen on the validation traversal (never a test one): the
-# one whose int8 mean translation error there is lowest.
+# The calibration set (the first training traversal, or three of them)
+# and percentile are chosen on the validation traversal (never a test
+# one): those whose int8 mean translation error there is lowest.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 weights=$1
@@ -24,22 +24,36 @@ R=target/release/radarloc
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 
+# Calibration: one training traversal, or every third scan of three
+# spread over the training set (more conditions, as many images);
+# percentile 99.9, 99.99 or 100.
+spread=$(for s in "${train_seqs[0]}" "${train_seqs[5]}" "${train_seqs[9]}"; do
+           ls "$data/$s/radar/"*.png | awk 'NR % 3 == 1'
+         done | tr '\n' ' ')
+calib_sets=("$data/${train_seqs[0]}" "$spread")
+label() { if [ "$(wc -w <<< "$1")" = 1 ]; then echo "one training traversal"; else echo "every 3rd scan of three training traversals"; fi; }
 best=""
+best_set=""
 best_err=""
-for p in 99.9 99.99 100; do
-  $R pack --weights "$weights" --calibrate "$data/${train_seqs[0]}" --percentile "$p" --out "$tmp/micro-$p.rlm" >/dev/null
-  err=$($R eval --model "$tmp/micro-$p.rlm" --data "$data" --seqs "$val_seq" --every 5 \
-        | awk -F'|' '$2 ~ /^ all / { split($6, a, " "); print a[1] }')
-  echo "calibration percentile $p: int8 mean translation error on the validation traversal $err m"
-  if [ -z "$best" ] || awk -v a="$err" -v b="$best_err" 'BEGIN { exit !(a < b) }'; then
-    best=$p
-    best_err=$err
-  fi
+for c in "${calib_sets[@]}"; do
+  for p in 99.9 99.99 100; do
+    # shellcheck disable=SC2086 # $c is a list of folders
+    $R pack --weights "$weights" --calibrate $c --percentile "$p" --out "$tmp/micro.rlm" >/dev/null
+    err=$($R eval --model "$tmp/micro.rlm" --data "$data" --seqs "$val_seq" --every 5 \
+          | awk -F'|' '$2 ~ /^ all / { split($6, a, " "); print a[1] }')
+    echo "calibration on $(label "$c"), percentile $p: int8 mean translation error on the validation traversal $err m"
+    if [ -z "$best" ] || awk -v a="$err" -v b="$best_err" 'BEGIN { exit !(a < b) }'; then
+      best=$p
+      best_set=$c
+      best_err=$err
+    fi
+  done
 done
-echo "chosen: percentile $best"
+echo "chosen: calibration on $(label "$best_set"), percentile $best"
 
 cp "$weights" fixtures/models/micro.safetensors
-$R pack --weights fixtures/models/micro.safetensors --calibrate "$data/${train_seqs[0]}" \
+# shellcheck disable=SC2086
+$R pack --weights fixtures/models/micro.safetensors --calibrate $best_set \
   --percentile "$best" --out fixtures/models/micro.rlm
 $R golden --model fixtures/models/micro.rlm --out fixtures/golden --scans \
   fixtures/sim/2019-01-10-13-30-44/radar/1547127044000000.png \
@@ -52,4 +66,4 @@ $R eval --model fixtures/models/micro.rlm --weights fixtures/models/micro.safete
 $R eval --model fixtures/models/micro.rlm --weights fixtures/models/micro.safetensors \
   --data "$data" --seqs "${test_seqs[@]}" --every 5 --baseline-db "${train_seqs[@]}" \
   --out docs/eval | tee docs/eval/table.md
-echo "calibration percentile $best (chosen on $val_seq)" >> docs/eval/table.md
+echo "calibration on $(label "$best_set"), percentile $best (chosen on $val_seq)" >> docs/eval/table.md

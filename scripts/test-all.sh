@@ -13,7 +13,8 @@ done
 cargo build -p radarloc-core --release --target thumbv7em-none-eabihf --features dsp
 
 # Host unit tests, doc tests and the cross-crate suites (the test profile is
-# optimized, with overflow checks on).
+# optimized, with overflow checks on), and the bounded stable-Rust fuzz
+# campaign of every target (radarloc-fuzz/tests/bounded_campaign.rs).
 cargo test --workspace
 
 # Training (feature `train`, burn with the flex CPU backend): the export
@@ -37,6 +38,15 @@ bash scripts/capi.sh
 # Miri (nightly, skipped with a message where there is none): the C API's
 # hostile-caller tests under Stacked and Tree Borrows.
 bash scripts/miri.sh
+
+# The same hostile-caller tests and the blob robustness suite with a
+# 32-bit usize (i686 Linux).
+bash scripts/i686.sh
+
+# libFuzzer (nightly, cargo-fuzz, ASan; skipped with a message without
+# nightly): 10 s of every fuzz target from its seeds. The stable-Rust
+# campaign of the same targets ran in `cargo test` above.
+bash scripts/fuzz.sh
 
 # On-target conformance on emulated Cortex-M4F and Cortex-M7 (QEMU), the
 # no-panic link check, a mutated build that must fail, and the cost table.

@@ -23,12 +23,11 @@ fn status_name_takes_any_int() {
     }
 }
 
+/// The shipped blob, compiled in rather than read: under Miri, every byte
+/// access to memory that `std::fs::read` filled was slow (the blob's CRC
+/// took 287 s under Tree Borrows, against 6 s for static bytes).
 fn blob() -> Vec<u8> {
-    std::fs::read(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../fixtures/models/micro.rlm"
-    ))
-    .expect("fixtures/models/micro.rlm")
+    include_bytes!("../../fixtures/models/micro.rlm").to_vec()
 }
 
 struct Buffers {

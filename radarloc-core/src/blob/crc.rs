@@ -41,6 +41,8 @@ impl Crc32 {
     }
 
     /// Adds `data`.
+    // The one index below is a u8 into a 256-entry table: it cannot fail.
+    #[allow(clippy::indexing_slicing)]
     pub fn update(&mut self, data: &[u8]) {
         // A slice pattern and an array index by a u8 (which cannot be out
         // of bounds: the table has 256 entries) instead of an iterator and
