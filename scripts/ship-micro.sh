@@ -7,8 +7,8 @@
 #   bash scripts/ship-micro.sh WEIGHTS DATASET
 #
 # DATASET is `radarloc simulate --out DATASET --validation 1 --extra-train 5`.
-# The calibration set (the first training traversal, or three of them)
-# and percentile are chosen on the validation traversal (never a test
+# The calibration set (the first training traversal, or every third scan
+# of three of them) and percentile are chosen on the validation traversal (never a test
 # one): those whose int8 mean translation error there is lowest.
 set -euo pipefail
 cd "$(dirname "$0")/.."

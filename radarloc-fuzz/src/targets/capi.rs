@@ -264,11 +264,7 @@ pub fn run(data: &[u8]) -> Outcome {
             11 => {
                 // SAFETY: a NULL `out` must be refused.
                 let got = unsafe { radarloc_get_pose(&mut *c.ctx, std::ptr::null_mut()) };
-                if c.expected.initialised {
-                    assert_eq!(got, RADARLOC_ERROR_NULL);
-                } else {
-                    assert_eq!(got, RADARLOC_ERROR_NOT_INITIALIZED);
-                }
+                c.refused(got, RADARLOC_ERROR_NULL);
             }
             12 => {
                 // SAFETY: the context is valid.
