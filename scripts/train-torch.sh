@@ -6,11 +6,15 @@
 # than one 2-thread process, and one leaves a core for other work).
 # Resumable: run it again after a stop.
 #
-#   bash scripts/train-torch.sh DATASET INPUTS OUT [ARM ...]     (default: gp; also total, gp16)
+#   bash scripts/train-torch.sh DATASET INPUTS OUT [ARM ...]     (default: gp; also total, gp16, gp16x)
 #
 # DATASET is `radarloc simulate --out DATASET --validation 1 --extra-train 5`
 # (the default 5 + 5 traversals, one validation traversal, five more
 # training traversals); INPUTS is where `radarloc export-inputs` writes.
+# Arm gp16x also trains on the ten traversals after those
+# (`--extra-train 15`, EXTRA below); their inputs must be in INPUTS:
+#   radarloc simulate --out SIM2 --validation 1 --extra-train 15 --only $EXTRA
+#   radarloc export-inputs --data SIM2 --seqs $EXTRA --out INPUTS
 set -euo pipefail
 cd "$(dirname "$0")/.."
 data=$1
@@ -20,6 +24,7 @@ shift 3
 arms=("${@:-gp}")
 TRAIN="2019-01-10-13-30-44 2019-01-11-13-46-45 2019-01-12-14-02-46 2019-01-13-14-18-47 2019-01-14-14-34-48 2019-01-21-16-26-55 2019-01-22-16-42-56 2019-01-23-16-58-57 2019-01-24-08-14-58 2019-01-25-08-30-59"
 VAL=2019-01-20-16-10-54
+EXTRA="2019-01-26-08-47-00 2019-01-27-09-03-01 2019-01-28-09-19-02 2019-01-29-09-35-03 2019-01-30-09-51-04 2019-01-31-10-07-05 2019-02-01-10-23-06 2019-02-02-10-39-07 2019-02-03-10-55-08 2019-02-04-11-11-09"
 
 cargo build --release -p radarloc-host --bin radarloc
 R=target/release/radarloc
@@ -40,7 +45,9 @@ for arm in "${arms[@]}"; do
     # L_gp on 16 independent scans a batch instead of 4 samples of 4
     # consecutive ones (the relative term needs those; L_gp does not).
     gp16) extra=(--samples-per-batch 16 --scans-per-sample 1) ;;
-    *) echo "unknown arm $arm (gp, total, gp16)"; exit 2 ;;
+    # gp16 on twice the training traversals (20), 30 epochs.
+    gp16x) extra=(--samples-per-batch 16 --scans-per-sample 1 --train $TRAIN $EXTRA --epochs 30) ;;
+    *) echo "unknown arm $arm (gp, total, gp16, gp16x)"; exit 2 ;;
   esac
   python3 -m radarloc_train.train "${common[@]}" "${extra[@]}" --out "$out/$arm" > "$out/$arm.log" 2>&1 &
 done

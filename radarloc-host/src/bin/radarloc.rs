@@ -209,6 +209,9 @@ enum Command {
         /// Scans per traversal (default: one full loop of the route).
         #[arg(long)]
         scans: Option<usize>,
+        /// Write only these traversals (by name; default: all).
+        #[arg(long, num_args = 1..)]
+        only: Vec<String>,
         /// Worker threads.
         #[arg(long, default_value_t = 2)]
         threads: usize,
@@ -448,6 +451,7 @@ fn main() -> ExitCode {
             validation,
             extra_train,
             scans,
+            only,
             threads,
         } => cmd_simulate(
             &radarloc_host::sim::SimConfig {
@@ -457,6 +461,7 @@ fn main() -> ExitCode {
                 validation,
                 extra_train,
                 scans,
+                only,
             },
             &out,
             threads,

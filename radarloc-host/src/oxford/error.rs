@@ -141,6 +141,13 @@ pub enum OxfordError {
         /// What the reader says.
         message: String,
     },
+    /// A traversal asked for by name that the dataset being written or
+    /// read does not have.
+    #[error("{path}: no traversal of this name in the configured dataset")]
+    UnknownTraversal {
+        /// Where it would be.
+        path: PathBuf,
+    },
     /// A scan file whose name is not its first row's timestamp, or that is
     /// listed but missing.
     #[error("{path}: {message}")]

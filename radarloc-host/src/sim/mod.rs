@@ -53,6 +53,10 @@ pub struct SimConfig {
     pub extra_train: usize,
     /// Scans per traversal (`None`: one full loop of the route).
     pub scans: Option<usize>,
+    /// Write only the traversals of these names (empty: all). The others
+    /// are still generated (cheap) so every traversal stays the one its
+    /// index makes, and `world.json` still describes them all.
+    pub only: Vec<String>,
 }
 
 impl Default for SimConfig {
@@ -64,6 +68,7 @@ impl Default for SimConfig {
             validation: 0,
             extra_train: 0,
             scans: None,
+            only: Vec::new(),
         }
     }
 }
@@ -122,6 +127,8 @@ impl World {
                 let second_of_day =
                     8 * 3600 + (seed.wrapping_mul(2_654_435_761) % (9 * 3600)) as i64;
                 let day = 10 + k as i64;
+                // Days past the 31st run into February (k ≥ 22).
+                let (month, day_of_month) = if day > 31 { (2, day - 31) } else { (1, day) };
                 let start_us = (1_547_078_400 + (day - 10) * 86_400 + second_of_day) * 1_000_000;
                 let (h, m, s) = (
                     second_of_day / 3600,
@@ -129,7 +136,7 @@ impl World {
                     second_of_day % 60,
                 );
                 TraversalSpec {
-                    name: format!("2019-01-{day:02}-{h:02}-{m:02}-{s:02}"),
+                    name: format!("2019-{month:02}-{day_of_month:02}-{h:02}-{m:02}-{s:02}"),
                     split,
                     condition,
                     seed,
@@ -289,7 +296,18 @@ pub fn simulate(
         .iter()
         .map(|t| world.scans_in(t, cfg.scans))
         .collect();
-    let total: usize = counts.iter().sum();
+    let wanted = |t: &Traversal| cfg.only.is_empty() || cfg.only.contains(&t.spec.name);
+    if let Some(name) = cfg.only.iter().find(|n| traversals.iter().all(|t| &t.spec.name != *n)) {
+        return Err(OxfordError::UnknownTraversal {
+            path: out.join(name),
+        });
+    }
+    let total: usize = traversals
+        .iter()
+        .zip(&counts)
+        .filter(|(t, _)| wanted(t))
+        .map(|(_, c)| c)
+        .sum();
     let done = AtomicUsize::new(0);
     let next = AtomicUsize::new(0);
     let dirs: Vec<PathBuf> = traversals.iter().map(|t| out.join(&t.spec.name)).collect();
@@ -301,6 +319,9 @@ pub fn simulate(
                     loop {
                         let i = next.fetch_add(1, Ordering::SeqCst);
                         let Some(tr) = traversals.get(i) else { break };
+                        if !wanted(tr) {
+                            continue;
+                        }
                         let tick_one = || tick(done.fetch_add(1, Ordering::SeqCst) + 1, total);
                         res.push(write_traversal(&world, tr, counts[i], &dirs[i], &tick_one));
                     }
@@ -353,7 +374,12 @@ pub fn simulate(
     let json = serde_json::to_string_pretty(&file).unwrap_or_default();
     std::fs::write(out.join("world.json"), json).map_err(|e| OxfordError::io(out, e))?;
     map::write_map(&world, &traversals, &out.join("map.png"))?;
-    Ok(dirs)
+    Ok(traversals
+        .iter()
+        .zip(dirs)
+        .filter(|(t, _)| wanted(t))
+        .map(|(_, d)| d)
+        .collect())
 }
 
 #[cfg(test)]
