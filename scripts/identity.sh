@@ -37,7 +37,7 @@ $R golden --model fixtures/models/micro.rlm --out "$out/golden" \
 $R inspect --preset MICRO --graph >"$out/micro-graph.json"
 for p in MICRO PAPER; do $R inspect --preset $p >"$out/inspect-$p.txt"; done
 $R eval --model fixtures/models/micro.rlm --weights fixtures/models/micro.safetensors \
-  --data fixtures/sim --seqs 2019-01-10-13-30-44 2019-01-11-13-46-45 --out "$out/eval" >"$out/eval.txt"
+  --data fixtures/sim --seqs 2019-01-10-13-30-44 2019-01-11-13-46-45 --out "$out/eval" | grep -v "^plots and results.json in" >"$out/eval.txt"
 rm -f "$out"/eval/*.png
 
 if [ "${FIRMWARE:-0}" = 1 ]; then

@@ -106,6 +106,48 @@ pub struct SequenceResults {
     pub nn: Option<Vec<ScanResult>>,
 }
 
+impl SequenceResults {
+    /// Appends `other`'s results to each set `other` has.
+    pub fn extend(&mut self, other: &Self) {
+        for (all, r) in [
+            (&mut self.float, &other.float),
+            (&mut self.int8, &other.int8),
+            (&mut self.nn, &other.nn),
+        ] {
+            if let Some(r) = r {
+                all.get_or_insert_with(Vec::new).extend_from_slice(r);
+            }
+        }
+    }
+
+    /// The sets present, labelled as the plots show them.
+    pub fn sets(&self) -> Vec<(&'static str, &[ScanResult])> {
+        [
+            ("float", &self.float),
+            ("int8 (core)", &self.int8),
+            ("NN baseline", &self.nn),
+        ]
+        .into_iter()
+        .filter_map(|(label, v)| v.as_deref().map(|v| (label, v)))
+        .collect()
+    }
+}
+
+/// The table's rows: one per named sequence, in order, then "all" (every
+/// scan of them together).
+pub fn rows(sequences: &[(String, SequenceResults)]) -> Vec<Row> {
+    let mut all = SequenceResults::default();
+    let mut rows: Vec<Row> = sequences
+        .iter()
+        .map(|(name, r)| {
+            all.extend(r);
+            Row::of(name.clone(), r)
+        })
+        .collect();
+    rows.push(Row::of("all", &all));
+    rows
+}
+
 /// The raw-pixel nearest-neighbour baseline on the input grid of `cfg`.
 pub type Baseline<'a> = (&'a NearestNeighbour, ModelConfig);
 

@@ -43,6 +43,24 @@ pub struct Converted {
     pub elapsed: Duration,
 }
 
+impl Converted {
+    /// "nominal", or how many rows were off-encoder, invalid or out of
+    /// time order.
+    pub fn rows_summary(&self) -> String {
+        let r = &self.report;
+        if r.is_nominal() {
+            "nominal".to_string()
+        } else {
+            format!(
+                "{} off-encoder, {} invalid, {} out of time order",
+                r.encoder_mismatch.len(),
+                r.invalid.len(),
+                r.time_regression.len()
+            )
+        }
+    }
+}
+
 /// Converts `scan` with `lut`.
 pub fn convert(
     lut: &PolarLut<'_>,

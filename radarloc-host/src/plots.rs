@@ -35,6 +35,31 @@ const COLOURS: [RGBColor; 4] = [
     RGBColor(148, 103, 189),
 ];
 
+/// `images` side by side, top-aligned, 8 white columns apart, on white
+/// (`None` without images).
+pub fn montage(images: &[crate::oxford::GreyImage]) -> Option<crate::oxford::GreyImage> {
+    const GAP: usize = 8;
+    let h = images.iter().map(|i| i.height as usize).max()?;
+    let w: usize =
+        images.iter().map(|i| i.width as usize).sum::<usize>() + GAP * (images.len() - 1);
+    let mut pixels = vec![255u8; w * h];
+    let mut x0 = 0;
+    for img in images {
+        let iw = img.width as usize;
+        if iw > 0 {
+            for (y, row) in img.pixels.chunks_exact(iw).enumerate().take(h) {
+                pixels[y * w + x0..y * w + x0 + iw].copy_from_slice(row);
+            }
+        }
+        x0 += iw + GAP;
+    }
+    Some(crate::oxford::GreyImage {
+        width: w as u32,
+        height: h as u32,
+        pixels,
+    })
+}
+
 /// Cumulative distributions of translation (left) and rotation (right)
 /// errors, one line per named result set.
 pub fn error_cdfs(path: &Path, sets: &[(&str, &[ScanResult])]) -> PlotResult {

@@ -73,6 +73,12 @@ impl From<&GlobalPose> for Target {
     }
 }
 
+/// A normalized position back in metres, `p_norm · std + mean` per axis in
+/// f32 (the arithmetic of the core's pose output).
+pub fn denormalize(p_norm: [f32; 3], mean: [f32; 3], std: [f32; 3]) -> [f32; 3] {
+    core::array::from_fn(|k| p_norm[k] * std[k] + mean[k])
+}
+
 /// Per-axis mean and standard deviation of the targets' positions.
 pub fn normalization(targets: &[Target]) -> ([f32; 3], [f32; 3]) {
     let n = targets.len().max(1) as f64;

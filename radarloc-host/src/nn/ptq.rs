@@ -21,6 +21,38 @@ use super::float_ref::FloatModel;
 use super::tflite::quantize_multiplier;
 use super::{HostGraph, ModelError};
 
+/// The calibration report: one line per int8 quantization group that saw
+/// values, with the op that first writes it, the range seen, the scale and
+/// zero point chosen and the share of values clipped.
+pub fn calibration_report(g: &HostGraph, ranges: &[GroupRange]) -> String {
+    let quant = buffer_quantization(g, ranges);
+    let mut text = format!(
+        "{:>5}  {:<34} {:>12} {:>12} {:>12} {:>5} {:>10}\n",
+        "group", "first producer", "min", "max", "scale", "zp", "clipped %"
+    );
+    let int8 = |id: usize| g.buffers()[id].kind == BufferKind::Int8;
+    for (id, r) in ranges
+        .iter()
+        .enumerate()
+        .filter(|&(id, r)| r.count > 0 && int8(id))
+    {
+        let producer = g
+            .ops()
+            .iter()
+            .find(|op| usize::from(g.buffers()[usize::from(op.output.buffer)].group) == id)
+            .map_or_else(String::new, |op| super::inspect::tag_name(op.tag));
+        text.push_str(&format!(
+            "{id:>5}  {producer:<34} {:>12.5} {:>12.5} {:>12.6} {:>5} {:>10.4}\n",
+            r.min,
+            r.max,
+            quant[id].scale,
+            quant[id].zero_point,
+            100.0 * r.clipped as f64 / r.count as f64
+        ));
+    }
+    text
+}
+
 /// The input image's fixed quantization: real = pixel/255, q = pixel − 128.
 pub const INPUT_QUANT: BufferRecord = BufferRecord {
     scale: 1.0 / 255.0,

@@ -15,5 +15,9 @@ pub use records::{
     parse_timestamps, read_timestamps, write_timestamps, GpsRecord, InsRecord, OdometryRecord,
     ScanTimestamp,
 };
-pub use scan::{encode_grey, write_grey_png, RadarScan, RowMeta};
+pub use scan::{encode_grey, read_grey_png, write_grey_png, GreyImage, RadarScan, RowMeta};
+
+/// The radar of the Oxford Radar RobotCar Dataset (a Navtech CTS350-X):
+/// the geometry every scan of this dataset has.
+pub const RADAR: radarloc_core::ScanGeometry = radarloc_core::ScanGeometry::CTS350X;
 pub use sequence::{wrap_angle, GlobalPose, Sequence};

@@ -245,6 +245,51 @@ pub fn encode_grey_with(
     Ok(out)
 }
 
+/// An 8-bit grey picture, row-major.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct GreyImage {
+    /// Columns.
+    pub width: u32,
+    /// Rows.
+    pub height: u32,
+    /// `width · height` bytes.
+    pub pixels: Vec<u8>,
+}
+
+/// Reads a greyscale PNG of any bit depth (16-bit samples keep their high
+/// byte, low depths are expanded to 8 bits).
+pub fn read_grey_png(path: &Path) -> Result<GreyImage> {
+    let png_err = |e: png::DecodingError| OxfordError::Png {
+        path: path.to_owned(),
+        message: e.to_string(),
+    };
+    let file = std::fs::File::open(path).map_err(|e| OxfordError::io(path, e))?;
+    let mut dec = png::Decoder::new(std::io::BufReader::new(file));
+    dec.set_transformations(png::Transformations::EXPAND | png::Transformations::STRIP_16);
+    let mut reader = dec.read_info().map_err(png_err)?;
+    let Some(size) = reader.output_buffer_size() else {
+        return Err(OxfordError::Png {
+            path: path.to_owned(),
+            message: "image too large".into(),
+        });
+    };
+    let mut pixels = vec![0; size];
+    let info = reader.next_frame(&mut pixels).map_err(png_err)?;
+    if info.color_type != png::ColorType::Grayscale {
+        return Err(OxfordError::PixelFormat {
+            path: path.to_owned(),
+            color: format!("{:?}", info.color_type),
+            bit_depth: info.bit_depth as u8,
+        });
+    }
+    pixels.truncate(info.buffer_size());
+    Ok(GreyImage {
+        width: info.width,
+        height: info.height,
+        pixels,
+    })
+}
+
 /// Writes an 8-bit greyscale PNG file.
 pub fn write_grey_png(path: &Path, pixels: &[u8], width: u32, height: u32) -> Result<()> {
     let bytes = encode_grey(pixels, width, height).map_err(|e| OxfordError::Png {

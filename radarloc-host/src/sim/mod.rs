@@ -297,7 +297,11 @@ pub fn simulate(
         .map(|t| world.scans_in(t, cfg.scans))
         .collect();
     let wanted = |t: &Traversal| cfg.only.is_empty() || cfg.only.contains(&t.spec.name);
-    if let Some(name) = cfg.only.iter().find(|n| traversals.iter().all(|t| &t.spec.name != *n)) {
+    if let Some(name) = cfg
+        .only
+        .iter()
+        .find(|n| traversals.iter().all(|t| &t.spec.name != *n))
+    {
         return Err(OxfordError::UnknownTraversal {
             path: out.join(name),
         });

@@ -1,0 +1,238 @@
+//! The localization commands: `localize` (poses and time per stage through
+//! the no_std core) and `eval` (the paper's error table, plots).
+
+use std::path::PathBuf;
+use std::time::Duration;
+
+use radarloc_host::eval::{eval_sequence, rows, table, ScanResult, SequenceResults};
+use radarloc_host::localize::StageTimes;
+use radarloc_host::nn::blob::read_blob;
+use radarloc_host::nn::inspect::inspect;
+use radarloc_host::oxford::{RadarScan, Sequence, RADAR};
+use radarloc_host::pose::Target;
+
+use crate::common::{
+    at, create_dir, load_inputs, out, outln, progress, read, scans_with_sequences, AnyResult,
+};
+
+#[derive(clap::Args, Debug)]
+pub struct Localize {
+    /// Packed model (.rlm).
+    #[arg(long)]
+    model: PathBuf,
+    /// Scan PNGs or sequence folders.
+    #[arg(required = true)]
+    inputs: Vec<PathBuf>,
+}
+
+impl Localize {
+    pub fn run(self) -> AnyResult<()> {
+        let bytes = read(&self.model)?;
+        let mut loc = radarloc_host::localize::open(&bytes).map_err(at(&self.model))?;
+        let scans = scans_with_sequences(&self.inputs)?;
+        outln!(
+            "{} ({} bytes, {}) through the no_std core, {} scans",
+            self.model.display(),
+            bytes.len(),
+            loc.name(),
+            scans.len()
+        )?;
+        outln!(
+            "{:<18} {:>12} {:>12} {:>7} {:>8}  {:>12} {:>12} {:>8}  {:>6} {:>6} {:>6} {:>6} {:>7}",
+            "timestamp",
+            "northing",
+            "easting",
+            "down",
+            "yaw°",
+            "gt northing",
+            "gt easting",
+            "gt yaw°",
+            "front",
+            "att",
+            "enc",
+            "head",
+            "ms"
+        )?;
+        let ms = |d: Duration| d.as_secs_f64() * 1e3;
+        let mut total = StageTimes::default();
+        // Per sequence (in input order): the int8 errors against the ground truth.
+        let mut errors: Vec<(String, SequenceResults)> = Vec::new();
+        for (path, seq) in &scans {
+            let scan = RadarScan::read_png(path, RADAR)?;
+            let r = loc.localize(&scan)?;
+            let truth = match seq {
+                Some(s) => {
+                    let g = s.pose_at(scan.timestamp_us())?;
+                    let result = ScanResult::of_pose(Target::from(&g), &r.pose);
+                    match errors.last_mut() {
+                        Some((name, v)) if *name == s.name() => {
+                            v.int8.get_or_insert_with(Vec::new).push(result)
+                        }
+                        _ => errors.push((
+                            s.name(),
+                            SequenceResults {
+                                int8: Some(vec![result]),
+                                ..Default::default()
+                            },
+                        )),
+                    }
+                    format!(
+                        "{:>12.2} {:>12.2} {:>8.2}",
+                        g.northing,
+                        g.easting,
+                        g.yaw.to_degrees()
+                    )
+                }
+                None => format!("{:>12} {:>12} {:>8}", "-", "-", "-"),
+            };
+            let t = r.pose.translation;
+            let (_, _, yaw) = r.pose.rotation.euler_angles();
+            outln!(
+                "{:<18} {:>12.2} {:>12.2} {:>7.2} {:>8.2}  {truth}  {:>6.2} {:>6.2} {:>6.2} {:>6.2} {:>7.2}{}",
+                scan.timestamp_us(),
+                t.x,
+                t.y,
+                t.z,
+                yaw.to_degrees(),
+                ms(r.times.front_end),
+                ms(r.times.attention),
+                ms(r.times.encoder),
+                ms(r.times.head),
+                ms(r.times.total()),
+                if r.report.is_nominal() { "" } else { "  (off-nominal rows)" }
+            )?;
+            total += r.times;
+        }
+        let n = scans.len().max(1) as f64;
+        outln!(
+            "mean per scan: front end {:.2} ms, attention {:.2} ms, encoder {:.2} ms, head {:.3} ms, total {:.2} ms",
+            ms(total.front_end) / n,
+            ms(total.attention) / n,
+            ms(total.encoder) / n,
+            ms(total.head) / n,
+            ms(total.total()) / n
+        )?;
+        if !errors.is_empty() {
+            outln!(
+                "\nerrors against gps/ins.csv (translation: Euclidean, rotation: 2·acos|<q, q̂>|)\n{}",
+                table(&rows(&errors))
+            )?;
+        }
+        Ok(())
+    }
+}
+
+#[derive(clap::Args, Debug)]
+pub struct Eval {
+    /// Packed int8 model (.rlm), run through the no_std core.
+    #[arg(long)]
+    model: Option<PathBuf>,
+    /// Float weights (.safetensors), run through the f32 reference.
+    #[arg(long)]
+    weights: Option<PathBuf>,
+    /// Dataset folder.
+    #[arg(long)]
+    data: PathBuf,
+    /// Sequences (folder names under --data).
+    #[arg(long, required = true, num_args = 1..)]
+    seqs: Vec<String>,
+    /// Evaluate every k-th scan only.
+    #[arg(long, default_value_t = 1)]
+    every: usize,
+    /// Folder for the plots and results.json.
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Also the raw-pixel nearest-neighbour baseline, with these
+    /// (training) sequences under --data as its database.
+    #[arg(long, num_args = 1..)]
+    baseline_db: Vec<String>,
+}
+
+impl Eval {
+    pub fn run(self) -> AnyResult<()> {
+        let blob = self.model.as_deref().map(read).transpose()?;
+        let mut int8 = blob
+            .as_deref()
+            .map(radarloc_host::localize::open)
+            .transpose()?;
+        let float = self
+            .weights
+            .as_deref()
+            .map(|w| crate::model::float_model(w, None))
+            .transpose()?;
+        let cfg = match (&float, &blob) {
+            (Some(f), _) => *f.config(),
+            (None, Some(b)) => read_blob(b)?.cfg,
+            (None, None) => return Err("give --model M.rlm and/or --weights W.safetensors".into()),
+        };
+        let nn = if self.baseline_db.is_empty() {
+            None
+        } else {
+            let db = self
+                .baseline_db
+                .iter()
+                .map(|s| load_inputs(&self.data.join(s), &cfg, format!("database {s}")))
+                .collect::<AnyResult<Vec<_>>>()?;
+            Some(radarloc_host::baseline::NearestNeighbour::new(&db))
+        };
+        let mut results = Vec::new();
+        for name in &self.seqs {
+            let seq = Sequence::open(&self.data.join(name), RADAR)?;
+            let seq = if self.every > 1 {
+                seq.every(self.every)
+            } else {
+                seq
+            };
+            let bar = progress(seq.len());
+            bar.set_message(name.clone());
+            let r = eval_sequence(
+                float.as_ref(),
+                int8.as_deref_mut()
+                    .map(|l| l as &mut dyn radarloc_host::localize::Localize),
+                nn.as_ref().map(|db| (db, cfg)),
+                &seq,
+                &|| bar.inc(1),
+            )?;
+            bar.finish_and_clear();
+            if let Some(dir) = &self.out {
+                create_dir(dir)?;
+                radarloc_host::plots::trajectory(
+                    &dir.join(format!("trajectory-{name}.png")),
+                    name,
+                    &r.sets(),
+                )?;
+            }
+            results.push((name.clone(), r));
+        }
+        let rows = rows(&results);
+        out!("{}", table(&rows))?;
+        let cost = nn.as_ref().map(|db| db.cost());
+        if let Some(c) = cost {
+            let i = inspect(&cfg);
+            outln!(
+                "NN baseline: {} database images ({:.1} MiB: u8 image + pose each), {:.1} M MACs per query; \
+                 {} ({:.1} KiB of weights, {:.2} M MACs per scan, the same whatever the route length)",
+                c.images,
+                c.database_bytes as f64 / (1024.0 * 1024.0),
+                c.macs as f64 / 1e6,
+                cfg.name,
+                i.weight_flash_bytes as f64 / 1024.0,
+                i.total_macs as f64 / 1e6
+            )?;
+        }
+        if let Some(dir) = &self.out {
+            let mut all = SequenceResults::default();
+            for (_, r) in &results {
+                all.extend(r);
+            }
+            radarloc_host::plots::error_cdfs(&dir.join("error-cdf.png"), &all.sets())?;
+            let summary = serde_json::json!({"rows": rows, "nn_baseline_cost": cost});
+            std::fs::write(
+                dir.join("results.json"),
+                serde_json::to_string_pretty(&summary)?,
+            )?;
+            outln!("plots and results.json in {}", dir.display())?;
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,117 @@
+//! `radarloc`: the command-line tool of RadarLoc for embedded targets.
+//!
+//! A thin shell: one module per command group, each command a
+//! `clap::Args` struct with a `run`; the work is in the library.
+//!
+//! - [`frontend`]: `convert`, `compare-reference`, `lut`, `montage`, `scan-stats`
+//! - [`model`]: `inspect`, `init`, `pack`, `run-reference`, `forward-float`, `golden`
+//! - [`localize`]: `localize`, `eval`
+//! - [`data`]: `simulate`, `export-inputs`
+//! - `train` (feature `train`): `train`
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+mod common;
+mod data;
+mod frontend;
+mod localize;
+mod model;
+#[cfg(feature = "train")]
+mod train;
+
+#[derive(Parser, Debug)]
+#[command(
+    name = "radarloc",
+    version,
+    about = "RadarLoc for embedded targets: host tools"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Convert polar scans (PNG files or sequence folders) to Cartesian PNGs
+    /// through the no_std core, and print a summary of each.
+    Convert(frontend::Convert),
+    /// Put grey PNGs side by side (same height) into one picture.
+    Montage(frontend::Montage),
+    /// Compare the core's images with the f64 reference, pixel by pixel.
+    CompareReference(frontend::CompareReference),
+    /// Print the lookup-table size of a grid.
+    Lut(frontend::Lut),
+    /// Per-layer MACs, parameters, activation/flash bytes and totals of a
+    /// preset or a blob's configuration.
+    Inspect(model::Inspect),
+    /// Seeded random float weights (He init, non-trivial BatchNorm statistics).
+    Init(model::Init),
+    /// Post-training quantization and packing into an .rlm blob.
+    Pack(model::Pack),
+    /// Run a blob through the integer reference, dumping every layer.
+    RunReference(model::RunReference),
+    /// Run the f32 reference on exported inputs (`export-inputs`); writes the
+    /// raw outputs `p_norm`, `log_q` (f32 [N, 3]) as safetensors.
+    ForwardFloat(model::ForwardFloat),
+    /// Localize scans with a packed model through the no_std core: poses,
+    /// ground truth where the sequence has it, and time per stage.
+    Localize(localize::Localize),
+    /// Golden vectors for on-target conformance: the scans cut to the bins the
+    /// model reads (`scans.bin`) and every layer's CRC-32 plus the pose bits
+    /// (`golden.bin`), checked core ≡ integer reference first.
+    Golden(model::Golden),
+    /// Simulate an Oxford-layout dataset: a procedural town, traversals of
+    /// its closed route, a Navtech CTS350-X model (deterministic from the seed).
+    Simulate(data::Simulate),
+    /// Train a preset on Oxford-layout sequences (burn, flex CPU backend;
+    /// build with `--features train`).
+    #[cfg(feature = "train")]
+    Train(train::Train),
+    /// Localization errors per sequence (the paper's table) for the float
+    /// weights and/or the int8 blob, with error CDFs and trajectory plots.
+    Eval(localize::Eval),
+    /// Write each sequence's network inputs (the core's front end) and pose
+    /// targets as `<OUT>/<sequence>.safetensors`, for the PyTorch trainer.
+    ExportInputs(data::ExportInputs),
+    /// Statistics of raw scans beside the real Oxford figures.
+    ScanStats(frontend::ScanStatsArgs),
+}
+
+fn main() -> ExitCode {
+    let result = match Cli::parse().command {
+        Command::Convert(c) => c.run(),
+        Command::Montage(c) => c.run(),
+        Command::CompareReference(c) => c.run(),
+        Command::Lut(c) => c.run(),
+        Command::Inspect(c) => c.run(),
+        Command::Init(c) => c.run(),
+        Command::Pack(c) => c.run(),
+        Command::RunReference(c) => c.run(),
+        Command::ForwardFloat(c) => c.run(),
+        Command::Localize(c) => c.run(),
+        Command::Golden(c) => c.run(),
+        Command::Simulate(c) => c.run(),
+        #[cfg(feature = "train")]
+        Command::Train(c) => c.run(),
+        Command::Eval(c) => c.run(),
+        Command::ExportInputs(c) => c.run(),
+        Command::ScanStats(c) => c.run(),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        // The reader went away (`| head`): stop quietly, as a tool killed by
+        // SIGPIPE would (status 128 + 13).
+        Err(e)
+            if e.downcast_ref::<std::io::Error>()
+                .is_some_and(|e| e.kind() == std::io::ErrorKind::BrokenPipe) =>
+        {
+            ExitCode::from(141)
+        }
+        Err(e) => {
+            eprintln!("radarloc: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}

@@ -1,0 +1,299 @@
+//! The model commands: `inspect`, `init`, `pack`, `run-reference`,
+//! `forward-float`, `golden`.
+
+use std::path::PathBuf;
+
+use radarloc_host::frontend::model_input;
+use radarloc_host::nn::blob::{read_blob, write_blob};
+use radarloc_host::nn::float_ref::FloatModel;
+use radarloc_host::nn::inspect::{inspect, render, tag_name};
+use radarloc_host::nn::int_ref::IntModel;
+use radarloc_host::nn::ptq::{calibrate, calibration_report, quantize};
+use radarloc_host::nn::weights::Weights;
+use radarloc_host::oxford::{RadarScan, RADAR};
+use radarloc_host::pose::denormalize;
+
+use crate::common::{
+    at, create_dir, find_preset, out, outln, progress, read, read_scans, scan_paths, write,
+    AnyResult,
+};
+
+#[derive(clap::Args, Debug)]
+pub struct Inspect {
+    /// A preset (PAPER, MICRO, PAPER-UNET, …).
+    #[arg(long, conflicts_with = "model")]
+    preset: Option<String>,
+    /// A packed model.
+    #[arg(long)]
+    model: Option<PathBuf>,
+    /// Print only the totals.
+    #[arg(long)]
+    summary: bool,
+    /// Machine-readable JSON.
+    #[arg(long)]
+    json: bool,
+    /// The lowered graph as JSON (ops, views, tensor names): what the
+    /// PyTorch package builds the network from.
+    #[arg(long, conflicts_with_all = ["json", "summary"])]
+    graph: bool,
+}
+
+impl Inspect {
+    pub fn run(self) -> AnyResult<()> {
+        let cfg = match (&self.preset, &self.model) {
+            (Some(p), _) => find_preset(p)?,
+            (None, Some(m)) => read_blob(&read(m)?)?.cfg,
+            (None, None) => return Err("give --preset NAME or --model FILE".into()),
+        };
+        if self.graph {
+            let desc = radarloc_host::nn::graph_desc::describe(&cfg);
+            outln!("{}", serde_json::to_string_pretty(&desc)?)?;
+            return Ok(());
+        }
+        let i = inspect(&cfg);
+        if self.json {
+            outln!("{}", serde_json::to_string_pretty(&i)?)?;
+        } else {
+            out!("{}", render(&i, !self.summary))?;
+        }
+        Ok(())
+    }
+}
+
+#[derive(clap::Args, Debug)]
+pub struct Init {
+    /// Preset.
+    #[arg(long)]
+    preset: String,
+    /// RNG seed.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Output safetensors file.
+    #[arg(long)]
+    out: PathBuf,
+}
+
+impl Init {
+    pub fn run(self) -> AnyResult<()> {
+        let cfg = find_preset(&self.preset)?;
+        let w = Weights::init(&cfg, self.seed);
+        w.save(&self.out)?;
+        outln!(
+            "wrote {} tensors of {} (seed {}) to {}",
+            w.names().count(),
+            cfg.name,
+            self.seed,
+            self.out.display()
+        )?;
+        Ok(())
+    }
+}
+
+/// The float model of `weights`, of the preset its `config` metadata
+/// names (or `preset`).
+pub fn float_model(weights: &std::path::Path, preset: Option<&str>) -> AnyResult<FloatModel> {
+    let w = Weights::load(weights)?;
+    let name = preset
+        .map(str::to_string)
+        .or_else(|| w.config.clone())
+        .ok_or_else(|| {
+            format!(
+                "{}: no `config` metadata naming the preset",
+                weights.display()
+            )
+        })?;
+    Ok(FloatModel::new(find_preset(&name)?, w)?)
+}
+
+#[derive(clap::Args, Debug)]
+pub struct Pack {
+    /// Float weights (safetensors with the documented names).
+    #[arg(long)]
+    weights: PathBuf,
+    /// Preset (default: the weights' `config` metadata).
+    #[arg(long)]
+    preset: Option<String>,
+    /// Calibration scans: PNG files or sequence folders.
+    #[arg(long, required = true, num_args = 1..)]
+    calibrate: Vec<PathBuf>,
+    /// Two-sided percentile of the activation ranges (100 = min/max).
+    #[arg(long, default_value_t = 100.0)]
+    percentile: f64,
+    /// Output blob.
+    #[arg(long)]
+    out: PathBuf,
+    /// Also write the calibration report here.
+    #[arg(long)]
+    report: Option<PathBuf>,
+}
+
+impl Pack {
+    pub fn run(self) -> AnyResult<()> {
+        let model = float_model(&self.weights, self.preset.as_deref())?;
+        let cfg = *model.config();
+        let paths = scan_paths(&self.calibrate)?;
+        let bar = progress(paths.len());
+        let mut images = Vec::with_capacity(paths.len());
+        for path in &paths {
+            images.push(model_input(&cfg, &RadarScan::read_png(path, RADAR)?)?);
+            bar.inc(1);
+        }
+        bar.finish_and_clear();
+        eprintln!(
+            "calibrating {} on {} images (percentile {})",
+            cfg.name,
+            images.len(),
+            self.percentile
+        );
+        let ranges = calibrate(&model, &images, self.percentile)?;
+        let q = quantize(&model, &ranges, RADAR)?;
+        let blob = write_blob(&q)?;
+        write(&self.out, &blob)?;
+        let text = calibration_report(model.graph(), &ranges);
+        match &self.report {
+            Some(path) => write(path, &text)?,
+            None => out!("{text}")?,
+        }
+        outln!(
+            "wrote {} ({} bytes, fingerprint {:#018x})",
+            self.out.display(),
+            blob.len(),
+            cfg.fingerprint()
+        )?;
+        Ok(())
+    }
+}
+
+#[derive(clap::Args, Debug)]
+pub struct RunReference {
+    /// Packed model.
+    #[arg(long)]
+    model: PathBuf,
+    /// One scan PNG.
+    #[arg(long)]
+    scan: PathBuf,
+    /// Folder for the per-layer outputs and checksums.txt.
+    #[arg(long)]
+    dump: Option<PathBuf>,
+}
+
+impl RunReference {
+    pub fn run(self) -> AnyResult<()> {
+        let int = IntModel::new(read_blob(&read(&self.model)?)?);
+        let cfg = int.model().cfg;
+        let scan = RadarScan::read_png(&self.scan, RADAR)?;
+        let image = model_input(&cfg, &scan)?;
+        let dump = self.dump.as_deref();
+        if let Some(dir) = dump {
+            create_dir(dir)?;
+        }
+        let mut lines = String::new();
+        let mut failure: Option<String> = None;
+        let raw = int.forward_with(&image, &mut |index, op, out| {
+            let name = tag_name(op.tag);
+            let bytes = out.to_bytes();
+            lines.push_str(&format!(
+                "{index:>4} {name:<34} {:>8} {:#010x}\n",
+                bytes.len(),
+                out.checksum()
+            ));
+            if let Some(dir) = dump {
+                let path = dir.join(format!("{index:03}_{name}.bin"));
+                if let Err(e) = std::fs::write(&path, &bytes) {
+                    failure.get_or_insert_with(|| at(&path)(e));
+                }
+            }
+        })?;
+        if let Some(f) = failure {
+            return Err(f.into());
+        }
+        let q = int.model();
+        let p = denormalize(raw.p_norm, q.translation_mean, q.translation_std);
+        if let Some(dir) = dump {
+            write(&dir.join("checksums.txt"), &lines)?;
+            outln!(
+                "dumped {} layers to {}",
+                int.graph().op_count(),
+                dir.display()
+            )?;
+        } else {
+            out!("{lines}")?;
+        }
+        outln!(
+            "scan {}: p = {:?} m, log q = {:?}",
+            scan.timestamp_us(),
+            p,
+            raw.log_q
+        )?;
+        Ok(())
+    }
+}
+
+#[derive(clap::Args, Debug)]
+pub struct ForwardFloat {
+    /// Float weights (.safetensors).
+    #[arg(long)]
+    weights: PathBuf,
+    /// An `export-inputs` file.
+    #[arg(long)]
+    inputs: PathBuf,
+    /// Only the first N images.
+    #[arg(long)]
+    limit: Option<usize>,
+    /// Output file.
+    #[arg(long)]
+    out: PathBuf,
+}
+
+impl ForwardFloat {
+    pub fn run(self) -> AnyResult<()> {
+        let model = float_model(&self.weights, None)?;
+        let images = radarloc_host::inputs::read_exported_images(&self.inputs)?;
+        let n = self.limit.unwrap_or(images.len()).min(images.len());
+        let mut res = Weights::default();
+        let (mut p, mut q) = (Vec::with_capacity(3 * n), Vec::with_capacity(3 * n));
+        for image in &images[..n] {
+            let raw = model.forward(image)?;
+            p.extend(raw.p_norm);
+            q.extend(raw.log_q);
+        }
+        res.insert("p_norm", vec![n, 3], p);
+        res.insert("log_q", vec![n, 3], q);
+        res.save(&self.out)?;
+        outln!("{}: {n} images", self.out.display())?;
+        Ok(())
+    }
+}
+
+#[derive(clap::Args, Debug)]
+pub struct Golden {
+    /// Packed model (.rlm, MICRO or PAPER).
+    #[arg(long)]
+    model: PathBuf,
+    /// Scan PNGs or sequence folders.
+    #[arg(long, required = true, num_args = 1..)]
+    scans: Vec<PathBuf>,
+    /// Output folder.
+    #[arg(long)]
+    out: PathBuf,
+}
+
+impl Golden {
+    pub fn run(self) -> AnyResult<()> {
+        let blob = read(&self.model)?;
+        let golden = radarloc_host::golden::make(&blob, &read_scans(&self.scans)?)?;
+        golden.write(&self.out)?;
+        outln!(
+            "{} scans, {} ops each, rows cut after bin {} of {}: {}/scans.bin ({} bytes), {}/golden.bin (blob CRC {:08x})",
+            golden.scans.len(),
+            golden.scans.first().map_or(0, |s| s.layers.len()),
+            golden.stored_bins,
+            golden.geometry.range_bins,
+            self.out.display(),
+            golden.scans_bin().len(),
+            self.out.display(),
+            golden.blob_crc,
+        )?;
+        Ok(())
+    }
+}
