@@ -20,7 +20,7 @@ pub const RADAR_TIMESTAMPS: &[u8] =
 use std::sync::OnceLock;
 
 use radarloc_core::ScanGeometry;
-use radarloc_host::oxford::RadarScan;
+use radarloc_host::dataset::oxford::RadarScan;
 
 /// [`SCAN_PNG`] decoded.
 pub fn scan() -> &'static RadarScan {

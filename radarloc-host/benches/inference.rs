@@ -11,12 +11,12 @@ use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use radarloc_core::interpreter::{Interpreter, MicroModel};
 use radarloc_core::model::{MICRO, MICRO_ARENA_BYTES, MICRO_GRAPH};
 use radarloc_core::ScanGeometry;
+use radarloc_host::dataset::oxford::Sequence;
 use radarloc_host::frontend::{lut_for, model_input};
-use radarloc_host::nn::blob::read_blob;
-use radarloc_host::nn::float_ref::FloatModel;
-use radarloc_host::nn::int_ref::IntModel;
-use radarloc_host::nn::weights::Weights;
-use radarloc_host::oxford::Sequence;
+use radarloc_host::reference::float::FloatModel;
+use radarloc_host::reference::int::IntModel;
+use radarloc_host::tools::blob::read_blob;
+use radarloc_host::weights::Weights;
 
 fn fixtures() -> std::path::PathBuf {
     std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../fixtures")

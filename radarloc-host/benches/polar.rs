@@ -8,11 +8,11 @@ use std::hint::black_box;
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use radarloc_core::polar::{polar_to_cartesian, stream_row_buffer_len, StreamingConverter};
 use radarloc_core::{CartesianGrid, ScanGeometry};
-use radarloc_host::cartesian::{polar_to_cartesian_u8, Sampling};
+use radarloc_host::dataset::oxford::Sequence;
 use radarloc_host::frontend::lut_for;
-use radarloc_host::oxford::Sequence;
+use radarloc_host::reference::cartesian::{polar_to_cartesian_u8, Sampling};
 
-fn fixture_scan() -> radarloc_host::oxford::RadarScan {
+fn fixture_scan() -> radarloc_host::dataset::oxford::RadarScan {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../fixtures/sim/2019-01-10-13-30-44");
     let seq = match Sequence::open(&dir, ScanGeometry::CTS350X) {

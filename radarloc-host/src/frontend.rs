@@ -6,8 +6,8 @@ use std::time::{Duration, Instant};
 use radarloc_core::polar::{builtin, polar_to_cartesian, LutEntry, PolarLut, TurnReport};
 use radarloc_core::{CartesianGrid, ScanGeometry};
 
-use crate::cartesian::{polar_to_cartesian_u8, Sampling};
-use crate::oxford::RadarScan;
+use crate::dataset::oxford::RadarScan;
+use crate::reference::cartesian::{polar_to_cartesian_u8, Sampling};
 
 /// The built-in table for `grid` if there is one, else one built now (its
 /// storage lives as long as the program: a host tool builds a handful).
@@ -252,7 +252,7 @@ pub fn compare_with_sdk(
     let core = convert(&lut, scan, crossover)?.image;
     let sdk = sdk_to_u8(sdk);
     let w = usize::from(grid.width);
-    let coords = crate::cartesian::sdk_coordinates(scan, &grid, crossover);
+    let coords = crate::reference::cartesian::sdk_coordinates(scan, &grid, crossover);
     let mut diffs: Vec<PixelDiff> = core
         .iter()
         .zip(&sdk)
@@ -265,8 +265,8 @@ pub fn compare_with_sdk(
                 col: i % w,
                 core: c,
                 sdk: s,
-                boundary_ulps: crate::cartesian::ulps_from_rounding_boundary(u)
-                    .min(crate::cartesian::ulps_from_rounding_boundary(v)),
+                boundary_ulps: crate::reference::cartesian::ulps_from_rounding_boundary(u)
+                    .min(crate::reference::cartesian::ulps_from_rounding_boundary(v)),
             }
         })
         .collect();

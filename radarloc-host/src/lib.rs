@@ -1,33 +1,35 @@
 //! `radarloc-host`: the std half of RadarLoc for embedded targets.
 //!
-//! - [`oxford`]: Oxford Radar RobotCar dataset I/O (scan PNGs, timestamps,
-//!   INS/GPS/odometry CSVs, sequence folders).
-//! - [`cartesian`]: the plain f64 reference of the polar→Cartesian front end.
-//! - [`frontend`]: conversion through the core, and comparison with the reference.
-//! - [`nn`]: the float and integer references, PTQ and the blob writer.
+//! The modules follow the data flow of DESIGN §2:
+//!
+//! - [`dataset`]: scans and poses in (the Oxford layout; the network
+//!   inputs cache).
+//! - [`frontend`]: polar→Cartesian conversion through the no_std core.
+//! - [`weights`]: the float weights file (safetensors, documented tensor
+//!   names) and seeded initialisation.
+//! - [`mod@reference`]: the independent f64 front end, f32 network and integer
+//!   network the core is checked against.
+//! - [`tools`]: PTQ, the blob writer, `inspect`, the graph description,
+//!   golden vectors.
+//! - [`localize`]: scans → poses through the no_std core, timed per stage.
+//! - [`eval`]: localization errors (the paper's table), the
+//!   nearest-neighbour baseline, plots.
 //! - [`pose`]: pose targets (normalized translation, log q) and error measures.
-//! - [`baseline`]: the raw-pixel nearest-neighbour baseline.
-//! - [`eval`]: localization errors of float and int8 models, the paper's table.
-//! - [`plots`]: error CDFs and trajectories as PNG.
 //! - [`sim`]: the FMCW radar world simulator (Oxford-layout output).
 //! - `train` (feature `train`): the network in burn, the loss, the training loop.
-//! - [`inputs`]: the network's inputs and targets of a sequence (the core's
-//!   front end, cached), and their safetensors export for other trainers.
-//! - [`golden`]: golden vectors (scans, layer checksums, pose bits) for on-target conformance.
-//! - [`localize`]: scans → poses through the no_std core, timed per stage.
+//! - [`graph`], [`error`]: the host's lowered graph and the model tools' error.
 #![warn(missing_docs)]
 
-pub mod baseline;
-pub mod cartesian;
+pub mod dataset;
+pub mod error;
 pub mod eval;
 pub mod frontend;
-pub mod golden;
-pub mod inputs;
+pub mod graph;
 pub mod localize;
-pub mod nn;
-pub mod oxford;
-pub mod plots;
 pub mod pose;
+pub mod reference;
 pub mod sim;
+pub mod tools;
 #[cfg(feature = "train")]
 pub mod train;
+pub mod weights;

@@ -10,9 +10,9 @@ use radarloc_core::model::{Stage, MICRO, PAPER, PRESETS};
 use radarloc_core::polar::{PolarLut, TurnReport};
 use radarloc_core::Pose;
 
+use crate::dataset::oxford::RadarScan;
 use crate::frontend::lut_for;
-use crate::nn::host_graph;
-use crate::oxford::RadarScan;
+use crate::graph::host_graph;
 
 /// Wall time per stage of one scan.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]

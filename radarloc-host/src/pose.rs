@@ -2,7 +2,7 @@
 //! the training set's mean and std, rotation as log q of the unit
 //! quaternion (hemisphere fixed, q₀ ≥ 0); and the paper's error measures.
 
-use crate::oxford::GlobalPose;
+use crate::dataset::oxford::GlobalPose;
 
 /// Unit quaternion (w, x, y, z) of NED roll, pitch, yaw (z-y-x order).
 pub fn quaternion(roll: f64, pitch: f64, yaw: f64) -> [f64; 4] {

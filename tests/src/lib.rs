@@ -4,7 +4,7 @@
 use std::path::PathBuf;
 
 use radarloc_core::ScanGeometry;
-use radarloc_host::oxford::{RadarScan, Sequence};
+use radarloc_host::dataset::oxford::{RadarScan, Sequence};
 
 /// The repository's `fixtures/` folder.
 pub fn fixtures_dir() -> PathBuf {
@@ -41,10 +41,10 @@ pub fn fixture_scans() -> Vec<RadarScan> {
 use radarloc_core::interpreter::{Interpreter, LayerOutput as CoreLayer, Model};
 use radarloc_core::model::{Graph, ModelConfig};
 use radarloc_host::frontend::model_input;
-use radarloc_host::nn::float_ref::FloatModel;
-use radarloc_host::nn::int_ref::IntModel;
-use radarloc_host::nn::ptq::{calibrate, quantize, QuantModel};
-use radarloc_host::nn::weights::Weights;
+use radarloc_host::reference::float::FloatModel;
+use radarloc_host::reference::int::IntModel;
+use radarloc_host::tools::ptq::{calibrate, quantize, QuantModel};
+use radarloc_host::weights::Weights;
 
 /// A quantized `cfg` with seeded weights, calibrated on `images`.
 pub fn seeded_quant_model(cfg: ModelConfig, seed: u64, images: &[Vec<u8>]) -> QuantModel {

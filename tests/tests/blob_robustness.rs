@@ -12,7 +12,7 @@ use radarloc_core::blob::format::{
 use radarloc_core::interpreter::MicroModel;
 use radarloc_core::model::{preset, MICRO, MICRO_GRAPH};
 use radarloc_core::Error;
-use radarloc_host::nn::blob::{decode_blob, read_blob, write_blob};
+use radarloc_host::tools::blob::{decode_blob, read_blob, write_blob};
 use radarloc_tests::{fixture_images, seeded_quant_model};
 
 fn micro_blob() -> &'static [u8] {

@@ -10,8 +10,8 @@ use radarloc_core::model::{
 use radarloc_core::polar::{stream_row_buffer_len, StreamingConverter};
 use radarloc_core::ScanGeometry;
 use radarloc_host::frontend::lut_for;
-use radarloc_host::nn::blob::write_blob;
-use radarloc_host::nn::int_ref::IntModel;
+use radarloc_host::reference::int::IntModel;
+use radarloc_host::tools::blob::write_blob;
 use radarloc_tests::{
     assert_layers_equal, core_layers, fixture_images, fixture_scans, reference_layers,
     seeded_quant_model,

@@ -8,9 +8,9 @@ use proptest::prelude::*;
 use radarloc_core::interpreter::Model;
 use radarloc_core::model::{Attention, DenseNetConfig, Encoder, ModelConfig, ResNetConfig};
 use radarloc_core::CartesianGrid;
-use radarloc_host::nn::blob::write_blob;
-use radarloc_host::nn::host_graph;
-use radarloc_host::nn::int_ref::IntModel;
+use radarloc_host::graph::host_graph;
+use radarloc_host::reference::int::IntModel;
+use radarloc_host::tools::blob::write_blob;
 use radarloc_tests::{assert_layers_equal, core_layers, reference_layers, seeded_quant_model};
 
 fn leak<T: Clone>(v: Vec<T>) -> &'static [T] {

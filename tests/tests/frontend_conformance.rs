@@ -1,11 +1,11 @@
-//! Core front end vs the SDK-arithmetic reference (`radarloc_host::cartesian`,
+//! Core front end vs the SDK-arithmetic reference (`radarloc_host::reference::cartesian`,
 //! the SDK's float32 computation per pixel), and streaming vs whole-scan, on
 //! the fixture scans (README "Conformance with the SDK").
 
 use radarloc_core::polar::{stream_row_buffer_len, Progress, StreamingConverter};
 use radarloc_core::CartesianGrid;
-use radarloc_host::cartesian::{polar_to_cartesian_u8, Sampling};
 use radarloc_host::frontend::{convert, lut_for, Agreement};
+use radarloc_host::reference::cartesian::{polar_to_cartesian_u8, Sampling};
 use radarloc_tests::fixture_scans;
 
 /// Odd and even widths, small and large resolutions, the built-in grids.

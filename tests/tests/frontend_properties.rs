@@ -5,9 +5,9 @@ use radarloc_core::polar::{
     polar_to_cartesian, stream_row_buffer_len, LutEntry, PolarLut, PolarScan, StreamingConverter,
 };
 use radarloc_core::{CartesianGrid, ScanGeometry};
-use radarloc_host::cartesian::{polar_to_cartesian_u8, Sampling};
+use radarloc_host::dataset::oxford::{RadarScan, RowMeta};
 use radarloc_host::frontend::Agreement;
-use radarloc_host::oxford::{RadarScan, RowMeta};
+use radarloc_host::reference::cartesian::{polar_to_cartesian_u8, Sampling};
 
 fn geometry() -> impl Strategy<Value = ScanGeometry> {
     (2u16..64, 2u16..200, 0.01f64..2.0, 1u16..8).prop_flat_map(|(azimuths, bins, res, step)| {

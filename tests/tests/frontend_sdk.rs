@@ -13,8 +13,8 @@
 use std::path::PathBuf;
 
 use radarloc_core::{CartesianGrid, ScanGeometry};
+use radarloc_host::dataset::oxford::RadarScan;
 use radarloc_host::frontend::{compare_with_sdk, read_sdk_f32};
-use radarloc_host::oxford::RadarScan;
 
 /// Where the shared reference lives: `RADARLOC_SDK_REFERENCE`, else
 /// `../shared/reference/oxford-sdk` beside the checkout, else the

@@ -4,8 +4,8 @@
 //! current host, not an old one.
 
 use radarloc_core::ScanGeometry;
-use radarloc_host::golden::{self, GoldenError};
-use radarloc_host::oxford::RadarScan;
+use radarloc_host::dataset::oxford::RadarScan;
+use radarloc_host::tools::golden::{self, GoldenError};
 use radarloc_tests::fixtures_dir;
 
 /// The scans of `fixtures/README.md`'s `radarloc golden` command.

@@ -7,12 +7,12 @@ use radarloc_core::blob::format::{MAGIC, VERSION};
 use radarloc_core::model::{ModelConfig, MICRO, PAPER, PRESETS};
 use radarloc_core::ScanGeometry;
 use radarloc_host::frontend::model_input;
-use radarloc_host::nn::blob::{decode_blob, read_blob, write_blob};
-use radarloc_host::nn::float_ref::FloatModel;
-use radarloc_host::nn::int_ref::IntModel;
-use radarloc_host::nn::ptq::{calibrate, quantize};
-use radarloc_host::nn::weights::Weights;
 use radarloc_host::pose::exp_quaternion;
+use radarloc_host::reference::float::FloatModel;
+use radarloc_host::reference::int::IntModel;
+use radarloc_host::tools::blob::{decode_blob, read_blob, write_blob};
+use radarloc_host::tools::ptq::{calibrate, quantize};
+use radarloc_host::weights::Weights;
 use radarloc_tests::fixture_scans;
 
 /// Largest |int8 − float| of the raw outputs over the fixture scans, and

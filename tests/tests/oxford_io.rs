@@ -5,7 +5,7 @@ use std::fs;
 use std::path::Path;
 
 use radarloc_core::ScanGeometry;
-use radarloc_host::oxford::{
+use radarloc_host::dataset::oxford::{
     read_csv, read_timestamps, write_csv, write_timestamps, GpsRecord, InsRecord, OdometryRecord,
     OxfordError, RadarScan, ScanTimestamp, Sequence,
 };

@@ -4,7 +4,7 @@
 use std::path::Path;
 
 use radarloc_core::ScanGeometry;
-use radarloc_host::oxford::{wrap_angle, Sequence};
+use radarloc_host::dataset::oxford::{wrap_angle, Sequence};
 use radarloc_host::sim::stats::ScanStats;
 use radarloc_host::sim::{simulate, SimConfig};
 

@@ -10,8 +10,8 @@ use radarloc_core::interpreter::MicroModel;
 use radarloc_core::model::MICRO_ARENA_BYTES;
 use radarloc_core::polar::{builtin, polar_to_cartesian};
 use radarloc_core::Interpreter;
-use radarloc_host::nn::blob::read_blob;
-use radarloc_host::nn::int_ref::IntModel;
+use radarloc_host::reference::int::IntModel;
+use radarloc_host::tools::blob::read_blob;
 
 use crate::{fixtures, variant_name, Outcome};
 

@@ -7,7 +7,7 @@
 use std::path::Path;
 
 use radarloc_core::ScanGeometry;
-use radarloc_host::oxford::{
+use radarloc_host::dataset::oxford::{
     parse_csv, parse_timestamps, CsvRecord, GpsRecord, InsRecord, OdometryRecord, OxfordError,
     RadarScan,
 };

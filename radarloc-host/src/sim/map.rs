@@ -6,7 +6,7 @@ use std::path::Path;
 use super::geom::{Kind, Shape, Vec2};
 use super::traversal::Traversal;
 use super::World;
-use crate::oxford::{OxfordError, Result};
+use crate::dataset::oxford::{OxfordError, Result};
 
 /// Metres per pixel.
 const SCALE: f64 = 0.5;

@@ -29,7 +29,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 use serde::Serialize;
 
-use crate::oxford::{
+use crate::dataset::oxford::{
     write_csv, write_timestamps, OxfordError, RadarScan, Result, ScanTimestamp, Sequence,
 };
 use radar::{Condition, Radar, Scene, TURN_US};

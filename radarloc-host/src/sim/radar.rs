@@ -11,7 +11,7 @@ use serde::{Deserialize, Serialize};
 
 use super::geom::{Primitive, Shape, Vec2};
 use super::scene::StaticIndex;
-use crate::oxford::{RadarScan, RowMeta};
+use crate::dataset::oxford::{RadarScan, RowMeta};
 use radarloc_core::ScanGeometry;
 
 /// Weather of a traversal (what the radar feels of it).

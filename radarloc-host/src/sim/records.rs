@@ -1,7 +1,7 @@
 //! Ground truth in the dataset's records: INS (50 Hz), GPS (5 Hz) and radar
 //! odometry between consecutive scans, from a pose function.
 
-use crate::oxford::{wrap_angle, GpsRecord, InsRecord, OdometryRecord};
+use crate::dataset::oxford::{wrap_angle, GpsRecord, InsRecord, OdometryRecord};
 
 /// UTM-like offset of the town's origin (Oxford, zone 30U).
 pub const ORIGIN_NORTHING: f64 = 5_735_000.0;

@@ -13,7 +13,7 @@ const DS: f64 = 0.25;
 /// Corner radius of the centreline, m.
 const CORNER_RADIUS: f64 = 11.0;
 
-/// A closed path sampled every [`DS`] metres.
+/// A closed path sampled every `DS` metres.
 #[derive(Clone, Debug)]
 pub struct Path {
     points: Vec<Vec2>,
@@ -90,10 +90,10 @@ impl Path {
         let f = u - u.floor();
         let (a, b) = (self.points[i], self.points[(i + 1) % m]);
         let (ha, hb) = (self.headings[i], self.headings[(i + 1) % m]);
-        let dh = crate::oxford::wrap_angle(hb - ha);
+        let dh = crate::dataset::oxford::wrap_angle(hb - ha);
         (
             a.add(b.sub(a).scale(f)),
-            crate::oxford::wrap_angle(ha + dh * f),
+            crate::dataset::oxford::wrap_angle(ha + dh * f),
         )
     }
 

@@ -1,7 +1,7 @@
 //! Statistics of raw polar scans, the same figures as
 //! `shared/reference/README.md` gives for real ones.
 
-use crate::oxford::RadarScan;
+use crate::dataset::oxford::RadarScan;
 
 /// Range bands of the profile, in bins.
 pub const BANDS: [(usize, usize); 9] = [

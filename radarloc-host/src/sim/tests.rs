@@ -29,7 +29,7 @@ fn pole(c: Vec2) -> Primitive {
 }
 
 /// A scan from a vehicle standing at the origin facing north.
-fn still_scan(prims: Vec<Primitive>) -> crate::oxford::RadarScan {
+fn still_scan(prims: Vec<Primitive>) -> crate::dataset::oxford::RadarScan {
     let index = StaticIndex::new(prims);
     let scene = Scene {
         statics: &index,
@@ -67,7 +67,7 @@ fn a_point_target_lands_at_its_cartesian_pixel() {
 }
 
 /// Mean power of the bins within ±0.5 m of `range_m` on the rows within ±3° of north.
-fn power_near(scan: &crate::oxford::RadarScan, range_m: f64) -> f64 {
+fn power_near(scan: &crate::dataset::oxford::RadarScan, range_m: f64) -> f64 {
     let g = ScanGeometry::CTS350X;
     let (lo, hi) = (
         ((range_m - 0.5) / g.range_resolution_m) as usize,

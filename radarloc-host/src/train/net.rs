@@ -1,6 +1,6 @@
 //! The network in burn, driven by the same lowered graph as the float and
 //! integer references: one parameter set per op, named by the tensor-naming
-//! contract (`nn::names`), so that export is a walk over the ops and the
+//! contract (`weights::names`), so that export is a walk over the ops and the
 //! float reference runs the exported weights unchanged.
 
 use burn::module::{Module, Param};
@@ -12,9 +12,10 @@ use burn::tensor::ops::{AvgPoolOptions, ConvOptions, MaxPoolOptions};
 use radarloc_core::model::graph::{BufferKind, OpKind, Tag, View};
 use radarloc_core::model::{Encoder, ModelConfig};
 
-use crate::nn::names::{op_tensors, BN_EPS, TRANSLATION_MEAN, TRANSLATION_STD};
-use crate::nn::weights::Weights;
-use crate::nn::{host_graph, HostGraph, ModelError};
+use crate::error::ModelError;
+use crate::graph::{host_graph, HostGraph};
+use crate::weights::names::{op_tensors, BN_EPS, TRANSLATION_MEAN, TRANSLATION_STD};
+use crate::weights::Weights;
 
 /// The trained tensors of one op (all absent for parameter-free ops).
 #[derive(Module, Debug)]
@@ -49,7 +50,7 @@ pub struct BurnNet {
     pub normalization: ([f32; 3], [f32; 3]),
 }
 
-fn tensor<const D: usize>(t: &crate::nn::weights::Tensor, device: &Device) -> Tensor<D> {
+fn tensor<const D: usize>(t: &crate::weights::Tensor, device: &Device) -> Tensor<D> {
     Tensor::from_data(TensorData::new(t.data.clone(), t.shape.clone()), device)
 }
 

@@ -9,8 +9,8 @@ use radarloc_core::model::{preset, ModelConfig, MICRO};
 use super::data::{load_sequence, SequenceData};
 use super::net::BurnNet;
 use super::trainer::{TrainConfig, TrainEvent, Trainer};
-use crate::nn::float_ref::FloatModel;
-use crate::nn::weights::Weights;
+use crate::reference::float::FloatModel;
+use crate::weights::Weights;
 
 /// The first fixture traversal, loaded from a temporary copy (loading
 /// writes a cache beside the sequence; the fixtures stay untouched).

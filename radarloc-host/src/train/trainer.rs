@@ -15,11 +15,11 @@ use serde::{Deserialize, Serialize};
 use super::data::SequenceData;
 use super::loss::{total_loss, LossWeights};
 use super::net::{export, forward, BurnNet, NetParams};
-use crate::nn::float_ref::FloatModel;
-use crate::nn::weights::Weights;
-use crate::nn::HostGraph;
-use crate::nn::ModelError;
+use crate::error::ModelError;
+use crate::graph::HostGraph;
 use crate::pose::{exp_quaternion, rotation_error_deg, Target};
+use crate::reference::float::FloatModel;
+use crate::weights::Weights;
 
 /// Everything the optimizer updates.
 #[derive(Module, Debug)]
@@ -145,8 +145,16 @@ impl Trainer {
             .collect();
         let (mean, std) = crate::pose::normalization(&targets);
         let mut w = Weights::init(&cfg.model, cfg.seed);
-        w.insert(crate::nn::names::TRANSLATION_MEAN, vec![3], mean.to_vec());
-        w.insert(crate::nn::names::TRANSLATION_STD, vec![3], std.to_vec());
+        w.insert(
+            crate::weights::names::TRANSLATION_MEAN,
+            vec![3],
+            mean.to_vec(),
+        );
+        w.insert(
+            crate::weights::names::TRANSLATION_STD,
+            vec![3],
+            std.to_vec(),
+        );
         let device = Device::flex().autodiff();
         let BurnNet { graph, params, .. } = BurnNet::from_weights(cfg.model, &w, &device)?;
         let state = TrainState {

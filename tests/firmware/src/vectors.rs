@@ -1,4 +1,4 @@
-//! Readers of `scans.bin` and `golden.bin` (format: `radarloc_host::golden`).
+//! Readers of `scans.bin` and `golden.bin` (format: `radarloc_host::tools::golden`).
 
 /// Why the linked vectors are unusable.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -9,7 +9,7 @@ use std::rc::Rc;
 use indicatif::{ProgressBar, ProgressStyle};
 use radarloc_core::model::{preset, ModelConfig, PRESETS};
 use radarloc_core::CartesianGrid;
-use radarloc_host::oxford::{RadarScan, Sequence, RADAR};
+use radarloc_host::dataset::oxford::{RadarScan, Sequence, RADAR};
 
 pub type AnyResult<T> = Result<T, Box<dyn std::error::Error>>;
 
@@ -154,11 +154,11 @@ pub fn load_inputs(
     dir: &Path,
     cfg: &ModelConfig,
     label: String,
-) -> AnyResult<radarloc_host::inputs::SequenceData> {
+) -> AnyResult<radarloc_host::dataset::inputs::SequenceData> {
     let n = Sequence::open(dir, RADAR)?.len();
     let bar = progress(n);
     bar.set_message(label);
-    let d = radarloc_host::inputs::load_sequence(dir, cfg, &|| bar.inc(1))?;
+    let d = radarloc_host::dataset::inputs::load_sequence(dir, cfg, &|| bar.inc(1))?;
     bar.finish_and_clear();
     Ok(d)
 }

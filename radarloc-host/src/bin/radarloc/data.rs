@@ -4,7 +4,7 @@
 
 use std::path::PathBuf;
 
-use radarloc_host::oxford::{Sequence, RADAR};
+use radarloc_host::dataset::oxford::{Sequence, RADAR};
 use radarloc_host::sim::SimConfig;
 
 use crate::common::{create_dir, find_preset, load_inputs, outln, progress, AnyResult};
@@ -100,7 +100,7 @@ impl ExportInputs {
         for name in &self.seqs {
             let d = load_inputs(&self.data.join(name), &cfg, name.clone())?;
             let path = self.out.join(format!("{name}.safetensors"));
-            radarloc_host::inputs::export(&d, &cfg, &path)?;
+            radarloc_host::dataset::inputs::export(&d, &cfg, &path)?;
             outln!("{}: {} scans", path.display(), d.images.len())?;
         }
         Ok(())

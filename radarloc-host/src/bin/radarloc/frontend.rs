@@ -4,9 +4,9 @@
 use std::path::PathBuf;
 
 use clap::ValueEnum;
-use radarloc_host::cartesian::Sampling;
+use radarloc_host::dataset::oxford::{read_grey_png, write_grey_png, RadarScan, RADAR};
 use radarloc_host::frontend::{compare_with_reference, convert, lut_for, Agreement, ImageSummary};
-use radarloc_host::oxford::{read_grey_png, write_grey_png, RadarScan, RADAR};
+use radarloc_host::reference::cartesian::Sampling;
 use radarloc_host::sim::stats::ScanStats;
 
 use crate::common::{
@@ -237,7 +237,7 @@ impl Montage {
             .iter()
             .map(|p| read_grey_png(p))
             .collect::<Result<Vec<_>, _>>()?;
-        let m = radarloc_host::plots::montage(&images).ok_or("no inputs")?;
+        let m = radarloc_host::eval::plots::montage(&images).ok_or("no inputs")?;
         write_grey_png(&self.out, &m.pixels, m.width, m.height)?;
         outln!("wrote {} ({}×{})", self.out.display(), m.width, m.height)?;
         Ok(())

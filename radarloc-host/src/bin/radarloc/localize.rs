@@ -4,12 +4,12 @@
 use std::path::PathBuf;
 use std::time::Duration;
 
+use radarloc_host::dataset::oxford::{RadarScan, Sequence, RADAR};
 use radarloc_host::eval::{eval_sequence, rows, table, ScanResult, SequenceResults};
 use radarloc_host::localize::StageTimes;
-use radarloc_host::nn::blob::read_blob;
-use radarloc_host::nn::inspect::inspect;
-use radarloc_host::oxford::{RadarScan, Sequence, RADAR};
 use radarloc_host::pose::Target;
+use radarloc_host::tools::blob::read_blob;
+use radarloc_host::tools::inspect::inspect;
 
 use crate::common::{
     at, create_dir, load_inputs, out, outln, progress, read, scans_with_sequences, AnyResult,
@@ -173,7 +173,7 @@ impl Eval {
                 .iter()
                 .map(|s| load_inputs(&self.data.join(s), &cfg, format!("database {s}")))
                 .collect::<AnyResult<Vec<_>>>()?;
-            Some(radarloc_host::baseline::NearestNeighbour::new(&db))
+            Some(radarloc_host::eval::baseline::NearestNeighbour::new(&db))
         };
         let mut results = Vec::new();
         for name in &self.seqs {
@@ -196,7 +196,7 @@ impl Eval {
             bar.finish_and_clear();
             if let Some(dir) = &self.out {
                 create_dir(dir)?;
-                radarloc_host::plots::trajectory(
+                radarloc_host::eval::plots::trajectory(
                     &dir.join(format!("trajectory-{name}.png")),
                     name,
                     &r.sets(),
@@ -225,7 +225,7 @@ impl Eval {
             for (_, r) in &results {
                 all.extend(r);
             }
-            radarloc_host::plots::error_cdfs(&dir.join("error-cdf.png"), &all.sets())?;
+            radarloc_host::eval::plots::error_cdfs(&dir.join("error-cdf.png"), &all.sets())?;
             let summary = serde_json::json!({"rows": rows, "nn_baseline_cost": cost});
             std::fs::write(
                 dir.join("results.json"),

@@ -9,6 +9,9 @@
 //! - [`data`]: `simulate`, `export-inputs`
 //! - `train` (feature `train`): `train`
 
+// Clap help texts are doc comments; `<timestamp>.png` there is not HTML.
+#![allow(rustdoc::invalid_html_tags)]
+
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};

@@ -3,15 +3,15 @@
 
 use std::path::PathBuf;
 
+use radarloc_host::dataset::oxford::{RadarScan, RADAR};
 use radarloc_host::frontend::model_input;
-use radarloc_host::nn::blob::{read_blob, write_blob};
-use radarloc_host::nn::float_ref::FloatModel;
-use radarloc_host::nn::inspect::{inspect, render, tag_name};
-use radarloc_host::nn::int_ref::IntModel;
-use radarloc_host::nn::ptq::{calibrate, calibration_report, quantize};
-use radarloc_host::nn::weights::Weights;
-use radarloc_host::oxford::{RadarScan, RADAR};
 use radarloc_host::pose::denormalize;
+use radarloc_host::reference::float::FloatModel;
+use radarloc_host::reference::int::IntModel;
+use radarloc_host::tools::blob::{read_blob, write_blob};
+use radarloc_host::tools::inspect::{inspect, render, tag_name};
+use radarloc_host::tools::ptq::{calibrate, calibration_report, quantize};
+use radarloc_host::weights::Weights;
 
 use crate::common::{
     at, create_dir, find_preset, out, outln, progress, read, read_scans, scan_paths, write,
@@ -46,7 +46,7 @@ impl Inspect {
             (None, None) => return Err("give --preset NAME or --model FILE".into()),
         };
         if self.graph {
-            let desc = radarloc_host::nn::graph_desc::describe(&cfg);
+            let desc = radarloc_host::tools::graph_desc::describe(&cfg);
             outln!("{}", serde_json::to_string_pretty(&desc)?)?;
             return Ok(());
         }
@@ -248,7 +248,7 @@ pub struct ForwardFloat {
 impl ForwardFloat {
     pub fn run(self) -> AnyResult<()> {
         let model = float_model(&self.weights, None)?;
-        let images = radarloc_host::inputs::read_exported_images(&self.inputs)?;
+        let images = radarloc_host::dataset::inputs::read_exported_images(&self.inputs)?;
         let n = self.limit.unwrap_or(images.len()).min(images.len());
         let mut res = Weights::default();
         let (mut p, mut q) = (Vec::with_capacity(3 * n), Vec::with_capacity(3 * n));
@@ -281,7 +281,7 @@ pub struct Golden {
 impl Golden {
     pub fn run(self) -> AnyResult<()> {
         let blob = read(&self.model)?;
-        let golden = radarloc_host::golden::make(&blob, &read_scans(&self.scans)?)?;
+        let golden = radarloc_host::tools::golden::make(&blob, &read_scans(&self.scans)?)?;
         golden.write(&self.out)?;
         outln!(
             "{} scans, {} ops each, rows cut after bin {} of {}: {}/scans.bin ({} bytes), {}/golden.bin (blob CRC {:08x})",

@@ -1,5 +1,6 @@
 //! Float weights: a name → f32 tensor map, safetensors I/O and seeded
-//! He initialisation.
+//! He initialisation; [`names`] is the tensor-naming contract (training
+//! writes these names).
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -9,8 +10,11 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 
-use super::names::{all_tensors, TRANSLATION_MEAN, TRANSLATION_STD};
-use super::{host_graph, ModelError};
+pub mod names;
+
+use crate::error::ModelError;
+use crate::graph::host_graph;
+use names::{all_tensors, TRANSLATION_MEAN, TRANSLATION_STD};
 
 /// One f32 tensor.
 #[derive(Clone, Debug, PartialEq)]

@@ -7,8 +7,8 @@ use radarloc_core::blob::format::{
 };
 use radarloc_core::model::{ModelConfig, PRESETS};
 
-use super::ptq::{QuantModel, QuantOp};
-use super::ModelError;
+use crate::error::ModelError;
+use crate::tools::ptq::{QuantModel, QuantOp};
 
 fn align(n: usize) -> usize {
     n.div_ceil(PAYLOAD_ALIGN) * PAYLOAD_ALIGN
@@ -172,7 +172,7 @@ pub fn read_blob(blob: &[u8]) -> Result<QuantModel, ModelError> {
                 h.config_fingerprint
             ))
         })?;
-    let graph = super::host_graph(&cfg);
+    let graph = crate::graph::host_graph(&cfg);
     // The host is never laxer than the core: whatever the core rejects,
     // with its reason, is rejected here before anything is read.
     radarloc_core::interpreter::Model::new(&cfg, &*graph, blob)

@@ -76,7 +76,7 @@ impl Fields<'_> {
         }
     }
 
-    /// Column `index` as a timestamp (µs, within [`TIMESTAMP_RANGE_US`]).
+    /// Column `index` as a timestamp (µs, within `TIMESTAMP_RANGE_US`).
     pub fn timestamp(&self, index: usize) -> Result<i64> {
         let t: i64 = self.get(index)?;
         if TIMESTAMP_RANGE_US.contains(&t) {

@@ -9,15 +9,15 @@
 //! two views of one conv are concatenated along channels), its output view,
 //! the documented tensor names and shapes it owns (`tensors`: `weight`,
 //! `bias`, `batch_norm` module and channel count), and for a head output its `output` (`p` or
-//! `log_q`). Float semantics per kind are those of `nn::float_ref`.
+//! `log_q`). Float semantics per kind are those of `reference::float`.
 
 use radarloc_core::model::graph::{BufferKind, Op, OpKind, Tag, View};
 use radarloc_core::model::{Encoder, ModelConfig};
 use serde::Serialize;
 
-use super::host_graph;
-use super::inspect::tag_name;
-use super::names::{op_tensors, BN_EPS, TRANSLATION_MEAN, TRANSLATION_STD};
+use crate::graph::host_graph;
+use crate::tools::inspect::tag_name;
+use crate::weights::names::{op_tensors, BN_EPS, TRANSLATION_MEAN, TRANSLATION_STD};
 
 /// Format version of the description.
 pub const GRAPH_DESC_VERSION: u32 = 1;

@@ -45,10 +45,10 @@ use radarloc_core::model::{MICRO, PAPER};
 use radarloc_core::polar::{stream_row_buffer_len, PolarLut, StreamingConverter};
 use radarloc_core::{Pose, ScanGeometry, ROW_META_BYTES};
 
+use crate::dataset::oxford::RadarScan;
 use crate::frontend::{lut_for, model_input};
-use crate::nn::blob::read_blob;
-use crate::nn::int_ref::IntModel;
-use crate::oxford::RadarScan;
+use crate::reference::int::IntModel;
+use crate::tools::blob::read_blob;
 
 /// Magic of `scans.bin`.
 pub const SCANS_MAGIC: [u8; 4] = *b"RLSC";
@@ -67,7 +67,7 @@ pub enum GoldenError {
     Core(#[from] radarloc_core::Error),
     /// The host reader or integer reference failed.
     #[error("host model: {0}")]
-    Model(#[from] crate::nn::ModelError),
+    Model(#[from] crate::error::ModelError),
     /// Only the presets with compile-time graphs run on a target.
     #[error("golden vectors are for MICRO or PAPER blobs, not {0}")]
     Preset(String),
@@ -178,7 +178,7 @@ fn core_vectors<const O: usize, const B: usize>(
     let mut pose = None;
     for row in scan.rows() {
         pose = net.push_row_with(&mut conv, row, |_, _, out| {
-            layers.push(crate::nn::int_ref::LayerOutput::from(out).checksum());
+            layers.push(crate::reference::int::LayerOutput::from(out).checksum());
         })?;
     }
     let pose = pose.ok_or(GoldenError::Incomplete(index))?;

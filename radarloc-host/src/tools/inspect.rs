@@ -8,7 +8,7 @@ use radarloc_core::polar::PolarLut;
 use radarloc_core::ScanGeometry;
 use serde::Serialize;
 
-use super::host_graph;
+use crate::graph::host_graph;
 
 /// One layer's row.
 #[derive(Clone, Debug, Serialize)]

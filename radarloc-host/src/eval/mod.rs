@@ -3,15 +3,18 @@
 //! 2·acos|⟨q, q̂⟩|), for the float model (host f32 reference) and the int8
 //! model (the no_std core, front end included).
 
+pub mod baseline;
+pub mod plots;
+
 use radarloc_core::model::ModelConfig;
 use radarloc_core::ScanGeometry;
 
-use crate::baseline::NearestNeighbour;
+use crate::dataset::oxford::{RadarScan, Sequence};
+use crate::eval::baseline::NearestNeighbour;
 use crate::frontend::model_input;
 use crate::localize::Localize;
-use crate::nn::float_ref::FloatModel;
-use crate::oxford::{RadarScan, Sequence};
 use crate::pose::{exp_quaternion, rotation_error_deg, Target};
+use crate::reference::float::FloatModel;
 
 /// One scan's ground truth and estimate.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -271,6 +274,6 @@ pub fn table(rows: &[Row]) -> String {
 }
 
 /// Opens a sequence of the CTS350-X.
-pub fn open(dir: &std::path::Path) -> Result<Sequence, crate::oxford::OxfordError> {
+pub fn open(dir: &std::path::Path) -> Result<Sequence, crate::dataset::oxford::OxfordError> {
     Sequence::open(dir, ScanGeometry::CTS350X)
 }

@@ -4,11 +4,11 @@
 use radarloc_core::model::config::{MICRO, MICRO_RESNET, MICRO_UNET};
 use radarloc_core::model::graph::{BufferKind, Op, OpKind, Shape, Tag, View, NONE};
 
-use super::float_ref::{run_op, BatchNorm, FloatModel, FloatParams};
-use super::int_ref::{IntModel, LayerOutput};
-use super::ptq::{calibrate, quantize};
-use super::weights::Weights;
-use super::HostGraph;
+use crate::graph::HostGraph;
+use crate::reference::float::{run_op, BatchNorm, FloatModel, FloatParams};
+use crate::reference::int::{IntModel, LayerOutput};
+use crate::tools::ptq::{calibrate, quantize};
+use crate::weights::Weights;
 
 /// A graph of `shapes` (buffer 0 first) and one op; runs it on `data`.
 fn one_op(
@@ -376,7 +376,7 @@ fn int_ops_match_float_ops(cfg: radarloc_core::model::ModelConfig) {
 
 /// Float weights and biases of a conv/FC from its int8 tensors.
 fn dequantized_linear(
-    qop: &super::ptq::QuantOp,
+    qop: &crate::tools::ptq::QuantOp,
     cout: usize,
     s_in: f32,
     s_out: f32,
@@ -407,7 +407,7 @@ fn dequantized_linear(
 }
 
 /// s_w[c] recovered from the multiplier: M = s_in·s_w/s_out.
-fn dequant_scale(q: &super::ptq::QuantOp, c: usize, s_in: f32, s_out: f32) -> f32 {
+fn dequant_scale(q: &crate::tools::ptq::QuantOp, c: usize, s_in: f32, s_out: f32) -> f32 {
     let m = f64::from(q.multiplier[c]) * 2f64.powi(q.shift[c] - 31);
     (m * f64::from(s_out) / f64::from(s_in)) as f32
 }

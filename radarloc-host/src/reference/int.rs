@@ -7,12 +7,13 @@ use radarloc_core::blob::format::ADD_LEFT_SHIFT;
 use radarloc_core::blob::BufferRecord;
 use radarloc_core::model::graph::{BufferKind, Op, OpKind, Tag, View};
 
-use super::float_ref::{
+use crate::error::ModelError;
+use crate::graph::{host_graph, HostGraph};
+use crate::reference::float::{
     input_planes, upsample2x, view_data, zeroed_buffers, ConvGeometry, RawOutput,
 };
-use super::ptq::{QuantModel, QuantOp};
-use super::tflite::{multiply_by_quantized_multiplier as mbqm, rounded_mean};
-use super::{host_graph, HostGraph, ModelError};
+use crate::reference::tflite::{multiply_by_quantized_multiplier as mbqm, rounded_mean};
+use crate::tools::ptq::{QuantModel, QuantOp};
 
 /// What one op produced.
 #[derive(Clone, Debug, PartialEq)]

@@ -5,9 +5,10 @@
 use radarloc_core::model::graph::{BufferKind, Op, OpKind, Tag, View};
 use radarloc_core::model::{Encoder, ModelConfig};
 
-use super::names::{op_tensors, BN_EPS};
-use super::weights::Weights;
-use super::{host_graph, HostGraph, ModelError};
+use crate::error::ModelError;
+use crate::graph::{host_graph, HostGraph};
+use crate::weights::names::{op_tensors, BN_EPS};
+use crate::weights::Weights;
 
 /// A BatchNorm in eval mode.
 #[derive(Clone, Debug)]

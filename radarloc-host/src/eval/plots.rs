@@ -37,7 +37,9 @@ const COLOURS: [RGBColor; 4] = [
 
 /// `images` side by side, top-aligned, 8 white columns apart, on white
 /// (`None` without images).
-pub fn montage(images: &[crate::oxford::GreyImage]) -> Option<crate::oxford::GreyImage> {
+pub fn montage(
+    images: &[crate::dataset::oxford::GreyImage],
+) -> Option<crate::dataset::oxford::GreyImage> {
     const GAP: usize = 8;
     let h = images.iter().map(|i| i.height as usize).max()?;
     let w: usize =
@@ -53,7 +55,7 @@ pub fn montage(images: &[crate::oxford::GreyImage]) -> Option<crate::oxford::Gre
         }
         x0 += iw + GAP;
     }
-    Some(crate::oxford::GreyImage {
+    Some(crate::dataset::oxford::GreyImage {
         width: w as u32,
         height: h as u32,
         pixels,

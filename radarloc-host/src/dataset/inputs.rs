@@ -9,9 +9,9 @@ use std::path::{Path, PathBuf};
 use radarloc_core::model::ModelConfig;
 use radarloc_core::ScanGeometry;
 
+use crate::dataset::oxford::Sequence;
+use crate::error::ModelError;
 use crate::frontend::model_input;
-use crate::nn::ModelError;
-use crate::oxford::Sequence;
 use crate::pose::Target;
 
 /// One sequence's network inputs and targets.

@@ -6,7 +6,7 @@
 
 use radarloc_core::CartesianGrid;
 
-use crate::oxford::RadarScan;
+use crate::dataset::oxford::RadarScan;
 
 /// How the reference places its samples.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

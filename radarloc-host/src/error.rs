@@ -1,37 +1,5 @@
-//! The network on the host: the graph of any configuration, float weights
-//! with documented names, the f32 reference, post-training quantization, the
-//! blob writer/reader and the plain integer reference.
-//!
-//! - [`names`]: the tensor-naming contract (training writes these names).
-//! - [`weights`]: safetensors I/O and seeded He initialisation.
-//! - [`float_ref`]: the f32 reference forward pass.
-//! - [`tflite`]: TFLite's fixed-point requantization arithmetic.
-//! - [`ptq`]: calibration and quantization to a [`ptq::QuantModel`].
-//! - [`blob`]: `.rlm` writer and reader.
-//! - [`int_ref`]: the integer reference executor.
-//! - [`inspect`]: per-layer cost table.
-//! - [`graph_desc`]: the lowered graph as JSON, for other training frameworks.
-
-pub mod blob;
-pub mod float_ref;
-pub mod graph_desc;
-pub mod inspect;
-pub mod int_ref;
-pub mod names;
-pub mod ptq;
-pub mod tflite;
-pub mod weights;
-
-use radarloc_core::model::graph::{lower, Graph, MAX_BUFFERS, MAX_OPS};
-use radarloc_core::model::ModelConfig;
-
-/// A graph with room for any configuration.
-pub type HostGraph = Graph<MAX_OPS, MAX_BUFFERS>;
-
-/// Lowers `cfg` on the heap.
-pub fn host_graph(cfg: &ModelConfig) -> Box<HostGraph> {
-    Box::new(lower::<MAX_OPS, MAX_BUFFERS>(cfg))
-}
+//! The error of the model tools (weights, references, PTQ, blob, golden
+//! vectors).
 
 /// Errors of the model tools.
 #[derive(Debug, thiserror::Error)]
@@ -81,6 +49,3 @@ pub enum ModelError {
         source: std::io::Error,
     },
 }
-
-#[cfg(test)]
-mod tests;

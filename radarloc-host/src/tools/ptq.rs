@@ -8,8 +8,8 @@
 //!   into the convolution it follows, the stem's 3-channel broadcast summed;
 //! - pre-activation BatchNorm on a shared buffer: a per-channel int8 affine
 //!   (weight ±127 carries the sign, the channel scale the magnitude);
-//! - bias int32 at s_in·s_w[c]; requantization by TFLite's Q31 multipliers;
-//! - last layers: int32 accumulators dequantized to f32 with s_in·s_w[c];
+//! - bias int32 at s_in·s_w\[c\]; requantization by TFLite's Q31 multipliers;
+//! - last layers: int32 accumulators dequantized to f32 with s_in·s_w\[c\];
 //! - sigmoid: 256-entry table for its input's quantization, output 1/256, −128.
 
 use radarloc_core::blob::BufferRecord;
@@ -17,9 +17,10 @@ use radarloc_core::model::graph::{BufferKind, OpKind};
 use radarloc_core::model::ModelConfig;
 use radarloc_core::ScanGeometry;
 
-use super::float_ref::FloatModel;
-use super::tflite::quantize_multiplier;
-use super::{HostGraph, ModelError};
+use crate::error::ModelError;
+use crate::graph::HostGraph;
+use crate::reference::float::FloatModel;
+use crate::reference::tflite::quantize_multiplier;
 
 /// The calibration report: one line per int8 quantization group that saw
 /// values, with the op that first writes it, the range seen, the scale and
@@ -40,7 +41,7 @@ pub fn calibration_report(g: &HostGraph, ranges: &[GroupRange]) -> String {
             .ops()
             .iter()
             .find(|op| usize::from(g.buffers()[usize::from(op.output.buffer)].group) == id)
-            .map_or_else(String::new, |op| super::inspect::tag_name(op.tag));
+            .map_or_else(String::new, |op| crate::tools::inspect::tag_name(op.tag));
         text.push_str(&format!(
             "{id:>5}  {producer:<34} {:>12.5} {:>12.5} {:>12.6} {:>5} {:>10.4}\n",
             r.min,

@@ -1,0 +1,14 @@
+//! The model tools between training and the device.
+//!
+//! - [`ptq`]: calibration and post-training quantization to a [`ptq::QuantModel`].
+//! - [`blob`]: the `.rlm` writer and reader.
+//! - [`inspect`]: the per-layer cost table.
+//! - [`graph_desc`]: the lowered graph as JSON, for other training frameworks.
+//! - [`golden`]: golden vectors (scans, layer checksums, pose bits) for
+//!   on-target conformance.
+
+pub mod blob;
+pub mod golden;
+pub mod graph_desc;
+pub mod inspect;
+pub mod ptq;
