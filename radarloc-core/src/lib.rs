@@ -26,6 +26,10 @@
     )
 )]
 
+// Only the `alloc` feature's owned conveniences (host tools) use it.
+#[cfg(feature = "alloc")]
+extern crate alloc;
+
 pub mod blob;
 #[cfg(feature = "capi")]
 pub mod capi;

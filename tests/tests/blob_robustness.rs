@@ -12,7 +12,8 @@ use radarloc_core::blob::format::{
 use radarloc_core::interpreter::MicroModel;
 use radarloc_core::model::{preset, MICRO, MICRO_GRAPH};
 use radarloc_core::Error;
-use radarloc_host::tools::blob::{decode_blob, read_blob, write_blob};
+use radarloc_core::blob::Blob;
+use radarloc_host::tools::blob::{read_blob, write_blob};
 use radarloc_tests::{fixture_images, seeded_quant_model};
 
 fn micro_blob() -> &'static [u8] {
@@ -31,7 +32,9 @@ fn check(blob: &[u8]) -> Result<(), Error> {
     MicroModel::micro(blob).map(|_| ())
 }
 
-/// A blob from `header` and `payload` with correct lengths and CRC.
+/// A blob from `header` and `payload` with correct lengths and CRC,
+/// assembled from `docs/blob-format.md` independently of the core's writer
+/// (which `the_blob_is_valid_and_reassembles_identically` checks against it).
 fn assemble(header: &BlobHeader<'_>, payload: &[u8]) -> Vec<u8> {
     let h = postcard::to_allocvec(header).unwrap();
     assemble_raw(&h, payload)
@@ -57,8 +60,12 @@ fn assemble_raw(h: &[u8], payload: &[u8]) -> Vec<u8> {
 fn the_blob_is_valid_and_reassembles_identically() {
     let blob = micro_blob();
     check(blob).unwrap();
-    let d = decode_blob(blob).unwrap();
+    let d = Blob::parse(blob).unwrap();
     assert_eq!(assemble(&d.header, d.payload), blob);
+    assert_eq!(
+        radarloc_core::blob::writer::to_vec(&d.header, d.payload).unwrap(),
+        blob
+    );
 }
 
 #[test]
@@ -187,7 +194,7 @@ struct Parts {
 
 /// The valid blob edited by `f`, reassembled with correct lengths and CRC.
 fn edited(f: impl FnOnce(&mut Parts)) -> Vec<u8> {
-    let d = decode_blob(micro_blob()).unwrap();
+    let d = Blob::parse(micro_blob()).unwrap();
     let mut p = Parts {
         h: d.header,
         buffers: d.header.buffers.to_vec(),
@@ -321,7 +328,7 @@ fn each_semantic_defect_has_its_own_variant() {
                 put(&mut p.tensors, 1, a);
             }),
             Error::TensorOrder {
-                op: records(decode_blob(micro_blob()).unwrap().header.tensors)[0].op,
+                op: records(Blob::parse(micro_blob()).unwrap().header.tensors)[0].op,
             },
         ),
     ];
@@ -332,7 +339,7 @@ fn each_semantic_defect_has_its_own_variant() {
 
 #[test]
 fn each_tensor_defect_has_its_own_variant() {
-    let d = decode_blob(micro_blob()).unwrap();
+    let d = Blob::parse(micro_blob()).unwrap();
     let all = records(d.header.tensors);
     let (wi, w) = first(d.header.tensors, 1);
     let (si, s) = first(d.header.tensors, 4);
@@ -452,7 +459,7 @@ fn each_tensor_defect_has_its_own_variant() {
 
 #[test]
 fn header_and_payload_length_defects() {
-    let d = decode_blob(micro_blob()).unwrap();
+    let d = Blob::parse(micro_blob()).unwrap();
     let h = postcard::to_allocvec(&d.header).unwrap();
     // A header with a spare byte inside its declared length.
     let mut long = h.clone();
@@ -480,7 +487,7 @@ fn header_and_payload_length_defects() {
 /// bounds on records out of order and to run a bias re-typed as f32.
 #[test]
 fn the_host_reader_is_as_strict_as_the_core() {
-    let d = decode_blob(micro_blob()).unwrap();
+    let d = Blob::parse(micro_blob()).unwrap();
     let (bi, _) = first(d.header.tensors, 2);
     let cases = [
         edited(|p| {

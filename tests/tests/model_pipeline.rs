@@ -4,13 +4,14 @@
 //! (README "int8 vs float, seeded weights").
 
 use radarloc_core::blob::format::{MAGIC, VERSION};
+use radarloc_core::blob::Blob;
 use radarloc_core::model::{ModelConfig, MICRO, PAPER, PRESETS};
 use radarloc_core::ScanGeometry;
 use radarloc_host::frontend::model_input;
 use radarloc_host::pose::exp_quaternion;
 use radarloc_host::reference::float::FloatModel;
 use radarloc_host::reference::int::IntModel;
-use radarloc_host::tools::blob::{decode_blob, read_blob, write_blob};
+use radarloc_host::tools::blob::{read_blob, write_blob};
 use radarloc_host::tools::ptq::{calibrate, quantize};
 use radarloc_host::weights::Weights;
 use radarloc_tests::fixture_scans;
@@ -100,7 +101,7 @@ fn blob_header_decodes_to_what_was_written() {
     let blob = write_blob(&q).unwrap();
     assert_eq!(&blob[..4], &MAGIC);
     assert_eq!(u16::from_le_bytes([blob[4], blob[5]]), VERSION);
-    let d = decode_blob(&blob).unwrap();
+    let d = Blob::parse(&blob).unwrap();
     assert_eq!(d.header.config_fingerprint, cfg.fingerprint());
     assert_eq!(d.header.config, cfg.encode().unwrap().as_bytes());
     assert_eq!(d.header.grid_width, 64);
@@ -112,7 +113,8 @@ fn blob_header_decodes_to_what_was_written() {
     // Any flipped byte is caught by the CRC.
     let mut bad = blob.clone();
     bad[blob.len() / 2] ^= 1;
-    assert!(decode_blob(&bad).is_err());
+    assert!(Blob::parse(&bad).is_err());
+    assert!(read_blob(&bad).is_err());
 }
 
 #[test]

@@ -1,10 +1,11 @@
 //! The packed model (`.rlm`): format definitions, CRC, the integrity
-//! reader and the tensor table.
+//! reader beside its writer, and the tensor table.
 
 pub mod crc;
 pub mod format;
 mod reader;
 mod tensors;
+pub mod writer;
 
 pub use crc::{crc32, Crc32};
 pub use format::{
@@ -13,3 +14,4 @@ pub use format::{
 };
 pub use reader::Blob;
 pub use tensors::{OpTensors, TensorCursor};
+pub use writer::{buffer_len, emit};

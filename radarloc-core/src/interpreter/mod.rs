@@ -32,7 +32,7 @@ pub use model::{Model, SHIFT_RANGE};
 
 use core::ops::Range;
 
-use crate::blob::TensorCursor;
+use crate::blob::{Blob, TensorCursor};
 use crate::error::Error;
 use crate::kernels::{self as k, ConvInput, Dims, Window};
 use crate::model::graph::{Op, OpKind, Tag, View};
@@ -57,14 +57,14 @@ static PAPER_GRAPH_STATIC: PaperGraph = PAPER_GRAPH;
 impl<'b> MicroModel<'b> {
     /// Validates a MICRO blob.
     pub fn micro(blob: &'b [u8]) -> Result<Self, Error> {
-        Model::with_plan(&MICRO, &MICRO_GRAPH_STATIC, MICRO_ARENA, blob)
+        Model::with_plan(&MICRO, &MICRO_GRAPH_STATIC, MICRO_ARENA, Blob::parse(blob)?)
     }
 }
 
 impl<'b> PaperModel<'b> {
     /// Validates a PAPER blob.
     pub fn paper(blob: &'b [u8]) -> Result<Self, Error> {
-        Model::with_plan(&PAPER, &PAPER_GRAPH_STATIC, PAPER_ARENA, blob)
+        Model::with_plan(&PAPER, &PAPER_GRAPH_STATIC, PAPER_ARENA, Blob::parse(blob)?)
     }
 }
 

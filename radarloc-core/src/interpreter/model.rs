@@ -137,6 +137,16 @@ impl<'g, 'b, const O: usize, const B: usize> Model<'g, 'b, O, B> {
     /// [`lower`](crate::model::lower)`(cfg)`), checking integrity, the
     /// configuration, the geometry, every buffer record and every tensor.
     pub fn new(cfg: &ModelConfig, graph: &'g Graph<O, B>, blob: &'b [u8]) -> Result<Self, Error> {
+        Self::from_blob(cfg, graph, Blob::parse(blob)?)
+    }
+
+    /// [`Self::new`] for a blob whose integrity [`Blob::parse`] has already
+    /// checked (a host tool that reads the header first parses once).
+    pub fn from_blob(
+        cfg: &ModelConfig,
+        graph: &'g Graph<O, B>,
+        blob: Blob<'b>,
+    ) -> Result<Self, Error> {
         Self::with_plan(cfg, graph, graph.plan_arena(), blob)
     }
 
@@ -147,9 +157,8 @@ impl<'g, 'b, const O: usize, const B: usize> Model<'g, 'b, O, B> {
         cfg: &ModelConfig,
         graph: &'g Graph<O, B>,
         plan: ArenaPlan<B>,
-        blob: &'b [u8],
+        blob: Blob<'b>,
     ) -> Result<Self, Error> {
-        let blob = Blob::parse(blob)?;
         check_graph(graph)?;
         let model = Self { graph, plan, blob };
         model.check_header(cfg)?;

@@ -1,10 +1,14 @@
-//! Writing (and, for the host tools, reading back) `.rlm` blobs; the format
-//! is `docs/blob-format.md`, its definitions `radarloc_core::blob::format`.
+//! A [`QuantModel`] to and from `.rlm` bytes. The format is
+//! `docs/blob-format.md`; its one codec is the core's
+//! (`radarloc_core::blob`: [`Blob::parse`] and [`writer`]). This module
+//! only lays out the tensor table and payload of a `QuantModel`, and reads
+//! them back for the host tools.
 
 use radarloc_core::blob::format::{
-    BlobHeader, BufferRecord, DType, Role, TensorRecord, BUFFER_RECORD_BYTES, CRC_BYTES, MAGIC,
-    PAYLOAD_ALIGN, PREFIX_BYTES, TENSOR_RECORD_BYTES, VERSION,
+    BlobHeader, BufferRecord, DType, Role, TensorRecord, BUFFER_RECORD_BYTES, PAYLOAD_ALIGN,
+    TENSOR_RECORD_BYTES,
 };
+use radarloc_core::blob::{writer, Blob};
 use radarloc_core::model::{ModelConfig, PRESETS};
 
 use crate::error::ModelError;
@@ -95,69 +99,18 @@ pub fn write_blob(model: &QuantModel) -> Result<Vec<u8>, ModelError> {
         tensors: &tensors,
         payload_len: payload.len() as u32,
     };
-    let header_bytes =
-        postcard::to_allocvec(&header).map_err(|e| ModelError::Blob(e.to_string()))?;
-    let mut blob = Vec::with_capacity(
-        PREFIX_BYTES + header_bytes.len() + payload.len() + PAYLOAD_ALIGN + CRC_BYTES,
-    );
-    blob.extend_from_slice(&MAGIC);
-    blob.extend_from_slice(&VERSION.to_le_bytes());
-    blob.extend_from_slice(&0u16.to_le_bytes());
-    let total = align(PREFIX_BYTES + header_bytes.len()) + payload.len() + CRC_BYTES;
-    blob.extend_from_slice(&(total as u32).to_le_bytes());
-    blob.extend_from_slice(&(header_bytes.len() as u32).to_le_bytes());
-    blob.extend_from_slice(&header_bytes);
-    blob.resize(align(blob.len()), 0);
-    blob.extend_from_slice(&payload);
-    let crc = crc32fast::hash(&blob);
-    blob.extend_from_slice(&crc.to_le_bytes());
-    Ok(blob)
-}
-
-/// The parts of a blob, decoded (host side; the core has its own validating reader).
-#[derive(Clone, Debug)]
-pub struct DecodedBlob<'a> {
-    /// The header.
-    pub header: BlobHeader<'a>,
-    /// The payload.
-    pub payload: &'a [u8],
-}
-
-/// Splits and decodes a blob, checking magic, version and CRC.
-pub fn decode_blob(blob: &[u8]) -> Result<DecodedBlob<'_>, ModelError> {
-    let err = |m: &str| ModelError::Blob(m.to_string());
-    if blob.len() < PREFIX_BYTES + CRC_BYTES || blob[..4] != MAGIC {
-        return Err(err("not an .rlm blob (magic)"));
-    }
-    if u16::from_le_bytes([blob[4], blob[5]]) != VERSION {
-        return Err(err("unsupported format version"));
-    }
-    if u16::from_le_bytes([blob[6], blob[7]]) != 0 {
-        return Err(err("unknown flags"));
-    }
-    if u32::from_le_bytes([blob[8], blob[9], blob[10], blob[11]]) as usize != blob.len() {
-        return Err(err("blob length differs from the prefix"));
-    }
-    let (body, crc) = blob.split_at(blob.len() - CRC_BYTES);
-    if crc32fast::hash(body) != u32::from_le_bytes([crc[0], crc[1], crc[2], crc[3]]) {
-        return Err(err("CRC mismatch"));
-    }
-    let header_len = u32::from_le_bytes([blob[12], blob[13], blob[14], blob[15]]) as usize;
-    let header_bytes = body
-        .get(PREFIX_BYTES..PREFIX_BYTES + header_len)
-        .ok_or_else(|| err("header past the end"))?;
-    let header: BlobHeader<'_> =
-        postcard::from_bytes(header_bytes).map_err(|e| ModelError::Blob(e.to_string()))?;
-    let start = align(PREFIX_BYTES + header_len);
-    let payload = body
-        .get(start..start + header.payload_len as usize)
-        .ok_or_else(|| err("payload past the end"))?;
-    Ok(DecodedBlob { header, payload })
+    writer::to_vec(&header, &payload).map_err(|e| ModelError::Blob(e.to_string()))
 }
 
 /// Reads a blob of a known preset back into a [`QuantModel`].
+///
+/// The core's reader checks the blob (integrity, then everything the
+/// header means against the preset's graph): the host is never laxer than
+/// the core, and whatever the core rejects is rejected here, with its
+/// reason, before anything is read.
 pub fn read_blob(blob: &[u8]) -> Result<QuantModel, ModelError> {
-    let d = decode_blob(blob)?;
+    let core_err = |e: radarloc_core::Error| ModelError::Blob(e.to_string());
+    let d = Blob::parse(blob).map_err(core_err)?;
     let h = &d.header;
     let cfg: ModelConfig = PRESETS
         .iter()
@@ -173,10 +126,7 @@ pub fn read_blob(blob: &[u8]) -> Result<QuantModel, ModelError> {
             ))
         })?;
     let graph = crate::graph::host_graph(&cfg);
-    // The host is never laxer than the core: whatever the core rejects,
-    // with its reason, is rejected here before anything is read.
-    radarloc_core::interpreter::Model::new(&cfg, &*graph, blob)
-        .map_err(|e| ModelError::Blob(e.to_string()))?;
+    radarloc_core::interpreter::Model::from_blob(&cfg, &*graph, d).map_err(core_err)?;
     let buffers: Vec<BufferRecord> = h
         .buffers
         .chunks_exact(BUFFER_RECORD_BYTES)

@@ -196,6 +196,13 @@ pub fn make(blob: &[u8], scans: &[RadarScan]) -> Result<Golden, GoldenError> {
         .first()
         .map_or(ScanGeometry::CTS350X, |s| *s.geometry());
     let lut = lut_for(geometry, cfg.input)?;
+    // The core validates the blob once; each scan runs a copy of the model.
+    let micro = (cfg == MICRO)
+        .then(|| MicroModel::micro(blob))
+        .transpose()?;
+    let paper = (cfg == PAPER)
+        .then(|| PaperModel::paper(blob))
+        .transpose()?;
     let stored_bins = bins_read(&geometry, &cfg.input);
     let mut golden = Golden {
         blob_crc: blob_id(blob),
@@ -213,12 +220,10 @@ pub fn make(blob: &[u8], scans: &[RadarScan]) -> Result<Golden, GoldenError> {
                 bins: stored_bins,
             });
         }
-        let expected = if cfg == MICRO {
-            core_vectors(MicroModel::micro(blob)?, lut, &scan, index)?
-        } else if cfg == PAPER {
-            core_vectors(PaperModel::paper(blob)?, lut, &scan, index)?
-        } else {
-            return Err(GoldenError::Preset(cfg.name.into()));
+        let expected = match (micro, paper) {
+            (Some(m), _) => core_vectors(m, lut, &scan, index)?,
+            (None, Some(p)) => core_vectors(p, lut, &scan, index)?,
+            (None, None) => return Err(GoldenError::Preset(cfg.name.into())),
         };
         let mut reference_layers = Vec::new();
         reference.forward_with(&image, &mut |_, _, out| {
