@@ -1,6 +1,7 @@
 //! The lowered graph on the host: room for any configuration, on the heap.
 
-use radarloc_core::model::graph::{lower, Graph, MAX_BUFFERS, MAX_OPS};
+use radarloc_core::model::graph::{Graph, MAX_BUFFERS, MAX_OPS};
+use radarloc_core::model::lower;
 use radarloc_core::model::ModelConfig;
 
 /// A graph with room for any configuration.

@@ -9,10 +9,10 @@ use std::sync::OnceLock;
 use radarloc_core::blob::format::{
     BlobHeader, TensorRecord, CRC_BYTES, PAYLOAD_ALIGN, PREFIX_BYTES, TENSOR_RECORD_BYTES,
 };
+use radarloc_core::blob::Blob;
 use radarloc_core::interpreter::MicroModel;
 use radarloc_core::model::{preset, MICRO, MICRO_GRAPH};
 use radarloc_core::Error;
-use radarloc_core::blob::Blob;
 use radarloc_host::tools::blob::{read_blob, write_blob};
 use radarloc_tests::{fixture_images, seeded_quant_model};
 

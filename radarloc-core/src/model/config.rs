@@ -9,6 +9,9 @@
 
 use crate::geometry::CartesianGrid;
 
+/// Most attention levels a configuration may have.
+pub const MAX_LEVELS: usize = 8;
+
 /// The self-attention module in front of the encoder.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Attention {
@@ -368,7 +371,7 @@ impl ModelConfig {
         let widths: &[u16] = match self.attention {
             Attention::None => &[],
             Attention::UNet { widths } | Attention::UNetPlusPlus { widths } => {
-                if widths.is_empty() || widths.len() > super::graph::MAX_LEVELS {
+                if widths.is_empty() || widths.len() > MAX_LEVELS {
                     return Err(crate::Error::InvalidConfig);
                 }
                 widths

@@ -5,14 +5,14 @@ pub mod arena;
 pub mod config;
 pub mod cost;
 pub mod graph;
+pub mod lower;
 
 pub use config::{
     preset, Attention, DenseNetConfig, Encoder, ModelConfig, ResNetConfig, MICRO, PAPER, PRESETS,
 };
 pub use cost::OpCost;
-pub use graph::{
-    graph_size, lower, Buffer, BufferKind, Graph, Op, OpKind, Shape, Stage, Tag, View,
-};
+pub use graph::{Buffer, BufferKind, Graph, Op, OpKind, Shape, Stage, Tag, View};
+pub use lower::{graph_size, lower};
 
 /// (ops, buffers) of the MICRO graph.
 pub const MICRO_SIZE: (usize, usize) = graph_size(&MICRO);
