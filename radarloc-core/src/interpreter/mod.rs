@@ -35,7 +35,7 @@ use core::ops::Range;
 use crate::blob::{Blob, TensorCursor};
 use crate::error::Error;
 use crate::kernels::{self as k, ConvInput, Dims, Window};
-use crate::model::graph::{Op, OpKind, Tag, View};
+use crate::model::graph::{Branch, Op, OpKind, View};
 use crate::model::{
     MicroGraph, PaperGraph, MICRO, MICRO_ARENA, MICRO_GRAPH, PAPER, PAPER_ARENA, PAPER_GRAPH,
 };
@@ -279,9 +279,9 @@ impl<'g, 'b, 'a, const O: usize, const B: usize> Interpreter<'g, 'b, 'a, O, B> {
                     t.dequant,
                     &mut out,
                 )?;
-                match op.tag {
-                    Tag::Head { branch: 0, .. } => self.p_norm = out,
-                    _ => self.log_q = out,
+                match op.tag.branch() {
+                    Some(Branch::Translation) => self.p_norm = out,
+                    Some(Branch::Rotation) | None => self.log_q = out,
                 }
                 hook(index, op, LayerOutput::F32(&out));
                 continue;

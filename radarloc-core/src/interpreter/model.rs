@@ -238,7 +238,16 @@ impl<'g, 'b, const O: usize, const B: usize> Model<'g, 'b, O, B> {
                 OpKind::MaxPool { .. } | OpKind::AvgPool { .. } | OpKind::GlobalAvgPool => {
                     zp(op.output) == zp(op.inputs[0])
                 }
-                _ => true,
+                // These requantize (their multipliers are checked with
+                // their tensors) or dequantize, so any zero point is theirs.
+                OpKind::Conv { .. }
+                | OpKind::Affine { .. }
+                | OpKind::Upsample2x
+                | OpKind::Mean { .. }
+                | OpKind::Sigmoid
+                | OpKind::Mul
+                | OpKind::Add { .. }
+                | OpKind::FullyConnected { .. } => true,
             };
             if !same_as_input {
                 return Err(Error::BadQuantization { buffer: out });

@@ -70,7 +70,14 @@ impl<const O: usize, const B: usize> Graph<O, B> {
             }
             OpKind::Mul => cost.macs = out_elems,
             OpKind::Sigmoid => cost.flash_bytes = 256,
-            _ => {}
+            // No weights; their cost is their output.
+            OpKind::Quantize
+            | OpKind::MaxPool { .. }
+            | OpKind::AvgPool { .. }
+            | OpKind::Upsample2x
+            | OpKind::Mean { .. }
+            | OpKind::Add { .. }
+            | OpKind::GlobalAvgPool => {}
         }
         if let Some(b) = self.buffer_at(op.output.buffer) {
             if matches!(b.kind, BufferKind::Output) {

@@ -11,7 +11,7 @@ pub use config::{
     preset, Attention, DenseNetConfig, Encoder, ModelConfig, ResNetConfig, MICRO, PAPER, PRESETS,
 };
 pub use cost::OpCost;
-pub use graph::{Buffer, BufferKind, Graph, Op, OpKind, Shape, Stage, Tag, View};
+pub use graph::{Branch, Buffer, BufferKind, Graph, Op, OpKind, Shape, Stage, Tag, View};
 pub use lower::{graph_size, lower};
 
 /// (ops, buffers) of the MICRO graph.

@@ -2,7 +2,7 @@
 //! the stem seeing its grey input broadcast to 3 channels), one plain loop
 //! per op over CHW planes. No quantization anywhere.
 
-use radarloc_core::model::graph::{BufferKind, Op, OpKind, Tag, View};
+use radarloc_core::model::graph::{Branch, BufferKind, Op, OpKind, View};
 use radarloc_core::model::{Encoder, ModelConfig};
 
 use crate::error::ModelError;
@@ -159,9 +159,9 @@ impl FloatModel {
             let ob = usize::from(op.output.buffer);
             if g.buffers()[ob].kind == BufferKind::Output {
                 let v = [result[0], result[1], result[2]];
-                match op.tag {
-                    Tag::Head { branch: 0, .. } => out.p_norm = v,
-                    _ => out.log_q = v,
+                match op.tag.branch() {
+                    Some(Branch::Translation) => out.p_norm = v,
+                    Some(Branch::Rotation) | None => out.log_q = v,
                 }
             }
             let plane = g.buffers()[ob].shape.plane();

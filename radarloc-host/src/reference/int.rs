@@ -5,7 +5,7 @@
 
 use radarloc_core::blob::format::ADD_LEFT_SHIFT;
 use radarloc_core::blob::BufferRecord;
-use radarloc_core::model::graph::{BufferKind, Op, OpKind, Tag, View};
+use radarloc_core::model::graph::{Branch, BufferKind, Op, OpKind, View};
 
 use crate::error::ModelError;
 use crate::graph::{host_graph, HostGraph};
@@ -96,9 +96,9 @@ impl IntModel {
             if g.buffers()[ob].kind == BufferKind::Output {
                 let v = self.last_layer(op, q, &bufs);
                 let v3 = [v[0], v[1], v[2]];
-                match op.tag {
-                    Tag::Head { branch: 0, .. } => out.p_norm = v3,
-                    _ => out.log_q = v3,
+                match op.tag.branch() {
+                    Some(Branch::Translation) => out.p_norm = v3,
+                    Some(Branch::Rotation) | None => out.log_q = v3,
                 }
                 hook(index, op, LayerOutput::F32(&v));
                 continue;
@@ -195,36 +195,18 @@ impl IntModel {
                     })
                     .collect()
             }
-            OpKind::MaxPool { .. } | OpKind::AvgPool { .. } => {
-                let (k, stride, pad, is_max) = match op.kind {
-                    OpKind::MaxPool { k, stride, pad } => (k, stride, pad, true),
-                    OpKind::AvgPool { k, stride } => (k, stride, 0, false),
-                    _ => unreachable!("matched above"),
-                };
-                let cg = ConvGeometry::of(g, op, k, stride, pad);
-                let (ih, iw) = (cg.ih, cg.iw);
-                let mut y = Vec::with_capacity(cout * oh * ow);
-                for plane in input(0).chunks_exact(ih * iw) {
-                    for oy in 0..oh {
-                        for ox in 0..ow {
-                            let mut max = i32::MIN;
-                            let (mut sum, mut count) = (0i32, 0i32);
-                            for (_, i) in cg.taps(oy, ox) {
-                                let v = i32::from(plane[i]);
-                                max = max.max(v);
-                                sum += v;
-                                count += 1;
-                            }
-                            y.push(if is_max {
-                                max as i8
-                            } else {
-                                clamp8(rounded_mean(sum, count), -128)
-                            });
-                        }
-                    }
-                }
-                y
-            }
+            OpKind::MaxPool { k, stride, pad } => window_pool(
+                &ConvGeometry::of(g, op, k, stride, pad),
+                input(0),
+                (oh, ow),
+                true,
+            ),
+            OpKind::AvgPool { k, stride } => window_pool(
+                &ConvGeometry::of(g, op, k, stride, 0),
+                input(0),
+                (oh, ow),
+                false,
+            ),
             OpKind::GlobalAvgPool => {
                 let plane = shape_of(op.inputs[0]).plane();
                 input(0)
@@ -302,4 +284,30 @@ impl IntModel {
             }
         }
     }
+}
+
+/// Max (`is_max`) or average pool of every plane of `x` over the windows
+/// of `cg`; the average rounds half away from zero (TFLite's AVERAGE_POOL_2D).
+fn window_pool(cg: &ConvGeometry, x: &[i8], (oh, ow): (usize, usize), is_max: bool) -> Vec<i8> {
+    let mut y = Vec::with_capacity(x.len() / (cg.ih * cg.iw).max(1) * oh * ow);
+    for plane in x.chunks_exact(cg.ih * cg.iw) {
+        for oy in 0..oh {
+            for ox in 0..ow {
+                let mut max = i32::MIN;
+                let (mut sum, mut count) = (0i32, 0i32);
+                for (_, i) in cg.taps(oy, ox) {
+                    let v = i32::from(plane[i]);
+                    max = max.max(v);
+                    sum += v;
+                    count += 1;
+                }
+                y.push(if is_max {
+                    max as i8
+                } else {
+                    clamp8(rounded_mean(sum, count), -128)
+                });
+            }
+        }
+    }
+    y
 }

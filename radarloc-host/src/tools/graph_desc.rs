@@ -11,7 +11,7 @@
 //! `bias`, `batch_norm` module and channel count), and for a head output its `output` (`p` or
 //! `log_q`). Float semantics per kind are those of `reference::float`.
 
-use radarloc_core::model::graph::{BufferKind, Op, OpKind, Tag, View};
+use radarloc_core::model::graph::{Branch, BufferKind, Op, OpKind, View};
 use radarloc_core::model::{Encoder, ModelConfig};
 use serde::Serialize;
 
@@ -229,8 +229,10 @@ fn op_desc(index: usize, op: &Op, resnet: bool, output_buffer: bool) -> OpDesc {
         },
         head_output: match (output_buffer, op.tag) {
             (false, _) => None,
-            (true, Tag::Head { branch: 0, .. }) => Some("p"),
-            (true, _) => Some("log_q"),
+            (true, t) => match t.branch() {
+                Some(Branch::Translation) => Some("p"),
+                Some(Branch::Rotation) | None => Some("log_q"),
+            },
         },
     }
 }

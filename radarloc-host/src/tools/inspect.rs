@@ -88,14 +88,7 @@ pub fn tag_name(tag: Tag) -> String {
         Tag::Gap => "global_avg_pool".into(),
         Tag::Fc => "fc".into(),
         Tag::Head { branch, layer } => {
-            format!(
-                "head.{}.{layer}",
-                if branch == 0 {
-                    "translation"
-                } else {
-                    "rotation"
-                }
-            )
+            format!("head.{}.{layer}", branch.name())
         }
     }
 }

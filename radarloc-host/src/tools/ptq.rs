@@ -86,6 +86,15 @@ pub struct QuantOp {
     pub dequant: Vec<f32>,
 }
 
+impl QuantOp {
+    /// The one requantization multiplier and shift of `real`.
+    fn set_multiplier(&mut self, real: f64) {
+        let (m, s) = quantize_multiplier(real);
+        self.multiplier = vec![m];
+        self.shift = vec![s];
+    }
+}
+
 /// A quantized network: what a blob holds.
 #[derive(Clone, Debug, PartialEq)]
 pub struct QuantModel {
@@ -221,7 +230,17 @@ pub fn buffer_quantization(g: &HostGraph, ranges: &[GroupRange]) -> Vec<BufferRe
         match op.kind {
             OpKind::Quantize => fixed[group] = Some(INPUT_QUANT),
             OpKind::Sigmoid => fixed[group] = Some(SIGMOID_QUANT),
-            _ => {}
+            // Calibrated.
+            OpKind::Conv { .. }
+            | OpKind::Affine { .. }
+            | OpKind::MaxPool { .. }
+            | OpKind::AvgPool { .. }
+            | OpKind::Upsample2x
+            | OpKind::Mean { .. }
+            | OpKind::Mul
+            | OpKind::Add { .. }
+            | OpKind::GlobalAvgPool
+            | OpKind::FullyConnected { .. } => {}
         }
     }
     g.buffers()
@@ -370,15 +389,13 @@ pub fn quantize(
                 q.weight_dims = [cout as u16, cin as u16, 1, 1];
                 finish_channels(&mut q, &bias, &scales, s_in, s_out);
             }
-            OpKind::Upsample2x | OpKind::Mean { .. } | OpKind::Mul => {
-                let real = match op.kind {
-                    OpKind::Mean { groups } => s_in / (f64::from(groups) * s_out.unwrap_or(1.0)),
-                    OpKind::Mul => s_in * scale(op.inputs[1].buffer) / s_out.unwrap_or(1.0),
-                    _ => s_in / s_out.unwrap_or(1.0),
-                };
-                let (m, s) = quantize_multiplier(real);
-                q.multiplier = vec![m];
-                q.shift = vec![s];
+            // One requantization multiplier each.
+            OpKind::Upsample2x => q.set_multiplier(s_in / s_out.unwrap_or(1.0)),
+            OpKind::Mean { groups } => {
+                q.set_multiplier(s_in / (f64::from(groups) * s_out.unwrap_or(1.0)))
+            }
+            OpKind::Mul => {
+                q.set_multiplier(s_in * scale(op.inputs[1].buffer) / s_out.unwrap_or(1.0))
             }
             OpKind::Add { .. } => {
                 let (s1, s2) = (s_in, scale(op.inputs[1].buffer));

@@ -9,7 +9,7 @@ use burn::prelude::*;
 use burn::tensor::activation::{relu, sigmoid};
 use burn::tensor::module::{avg_pool2d, conv2d, max_pool2d};
 use burn::tensor::ops::{AvgPoolOptions, ConvOptions, MaxPoolOptions};
-use radarloc_core::model::graph::{BufferKind, OpKind, Tag, View};
+use radarloc_core::model::graph::{Branch, BufferKind, OpKind, View};
 use radarloc_core::model::{Encoder, ModelConfig};
 
 use crate::error::ModelError;
@@ -285,9 +285,9 @@ pub fn forward(graph: &HostGraph, params: &NetParams, images: Tensor<4>) -> (Ten
                 }
                 let y = if r { relu(y) } else { y };
                 if graph.buffers()[usize::from(op.output.buffer)].kind == BufferKind::Output {
-                    match op.tag {
-                        Tag::Head { branch: 0, .. } => p_out = Some(y.clone()),
-                        _ => q_out = Some(y.clone()),
+                    match op.tag.branch() {
+                        Some(Branch::Translation) => p_out = Some(y.clone()),
+                        Some(Branch::Rotation) | None => q_out = Some(y.clone()),
                     }
                 }
                 let out = y.dims()[1];

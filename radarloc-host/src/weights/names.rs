@@ -68,17 +68,7 @@ fn modules(tag: Tag, resnet: bool) -> (Option<String>, Option<String>) {
             format!("{}.downsample.bn", res_block(s, b)),
         ),
         Tag::Fc => (Some("fc".into()), None),
-        Tag::Head { branch, layer } => (
-            Some(format!(
-                "head.{}.{layer}",
-                if branch == 0 {
-                    "translation"
-                } else {
-                    "rotation"
-                }
-            )),
-            None,
-        ),
+        Tag::Head { branch, layer } => (Some(format!("head.{}.{layer}", branch.name())), None),
         _ => (None, None),
     }
 }
@@ -122,7 +112,16 @@ pub fn op_tensors(op: &Op, resnet: bool) -> OpTensors {
                 t.bias = Some((format!("{m}.bias"), vec![cout]));
             }
         }
-        _ => {}
+        // No trained tensors.
+        OpKind::Quantize
+        | OpKind::MaxPool { .. }
+        | OpKind::AvgPool { .. }
+        | OpKind::Upsample2x
+        | OpKind::Mean { .. }
+        | OpKind::Sigmoid
+        | OpKind::Mul
+        | OpKind::Add { .. }
+        | OpKind::GlobalAvgPool => {}
     }
     t
 }

@@ -249,11 +249,34 @@ pub enum Tag {
     },
     Gap,
     Fc,
-    /// Head branch 0 (translation) or 1 (rotation), layer `layer`.
+    /// Layer `layer` of a pose head branch.
     Head {
-        branch: u8,
+        branch: Branch,
         layer: u8,
     },
+}
+
+/// The two pose heads after the shared FC.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(u8)]
+pub enum Branch {
+    /// The normalized translation `p_norm`.
+    Translation = 0,
+    /// The rotation `log q`.
+    Rotation = 1,
+}
+
+impl Branch {
+    /// Both, in graph order.
+    pub const ALL: [Branch; 2] = [Branch::Translation, Branch::Rotation];
+
+    /// The name its layers and tensors carry (`head.<name>.<layer>`).
+    pub const fn name(self) -> &'static str {
+        match self {
+            Branch::Translation => "translation",
+            Branch::Rotation => "rotation",
+        }
+    }
 }
 
 /// The pipeline stage an op belongs to (for per-stage cost reports).
@@ -270,6 +293,14 @@ pub enum Stage {
 }
 
 impl Tag {
+    /// The pose head this op belongs to, if any.
+    pub const fn branch(self) -> Option<Branch> {
+        match self {
+            Tag::Head { branch, .. } => Some(branch),
+            _ => None,
+        }
+    }
+
     /// The stage of an op with this tag.
     pub const fn stage(&self) -> Stage {
         match self {

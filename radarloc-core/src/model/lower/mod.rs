@@ -15,7 +15,7 @@ mod resnet;
 
 use super::config::{Attention, Encoder, ModelConfig};
 use super::graph::{
-    window_out, BufferKind, Graph, OpKind, Shape, Tag, View, MAX_BUFFERS, MAX_OPS, NONE,
+    window_out, Branch, BufferKind, Graph, OpKind, Shape, Tag, View, MAX_BUFFERS, MAX_OPS, NONE,
 };
 
 pub(super) const fn conv(k: u8, stride: u8, bn: bool, relu: bool) -> OpKind {
@@ -69,8 +69,9 @@ pub const fn lower<const OPS: usize, const BUFS: usize>(cfg: &ModelConfig) -> Gr
         fc_view,
         Tag::Fc,
     );
-    let mut branch = 0;
-    while branch < 2 {
+    let mut b = 0;
+    while b < Branch::ALL.len() {
+        let branch = Branch::ALL[b];
         let mut v = fc_view;
         let mut layer = 0;
         while layer < cfg.head_hidden.len() {
@@ -81,7 +82,7 @@ pub const fn lower<const OPS: usize, const BUFS: usize>(cfg: &ModelConfig) -> Gr
             );
             let hv = g.all(h);
             let tag = Tag::Head {
-                branch: branch as u8,
+                branch,
                 layer: layer as u8,
             };
             g.add_op(
@@ -97,7 +98,7 @@ pub const fn lower<const OPS: usize, const BUFS: usize>(cfg: &ModelConfig) -> Gr
         let out = g.add_buffer(Shape::new(3, 1, 1), BufferKind::Output, NONE);
         let ov = g.all(out);
         let tag = Tag::Head {
-            branch: branch as u8,
+            branch,
             layer: layer as u8,
         };
         g.add_op(
@@ -107,7 +108,7 @@ pub const fn lower<const OPS: usize, const BUFS: usize>(cfg: &ModelConfig) -> Gr
             ov,
             tag,
         );
-        branch += 1;
+        b += 1;
     }
     g
 }
