@@ -23,8 +23,8 @@ use core::mem::{align_of, size_of};
 use core::ptr;
 
 use crate::error::Error;
-use crate::interpreter::{Interpreter, MicroModel};
-use crate::model::{MICRO_ARENA_BYTES, MICRO_SIZE};
+use crate::interpreter::{Interpreter, Model};
+use crate::model::MICRO_ARENA_BYTES;
 use crate::polar::{builtin, stream_row_buffer_len, AzimuthRow, StreamingConverter};
 use crate::pose::Pose;
 use crate::ScanGeometry;
@@ -155,7 +155,7 @@ impl From<Error> for radarloc_status {
 
 const MAGIC: u32 = 0x524C_4331; // "RLC1"
 
-type MicroInterpreter = Interpreter<'static, 'static, 'static, { MICRO_SIZE.0 }, { MICRO_SIZE.1 }>;
+type MicroInterpreter = Interpreter<'static, 'static, 'static>;
 
 /// What a context holds; `magic` first so an uninitialised context is told apart.
 #[repr(C)]
@@ -233,7 +233,7 @@ pub unsafe extern "C" fn radarloc_micro_init(
     let blob = unsafe { core::slice::from_raw_parts(blob, blob_len) };
     // Validate before touching the arena and work buffer: a context that
     // already uses them stays valid (and usable) when this call fails.
-    let model = match MicroModel::micro(blob) {
+    let model = match Model::micro(blob) {
         Ok(model) => model,
         Err(e) => return e.into(),
     };

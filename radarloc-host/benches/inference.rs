@@ -8,7 +8,7 @@
 use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-use radarloc_core::interpreter::{Interpreter, MicroModel};
+use radarloc_core::interpreter::{Interpreter, Model};
 use radarloc_core::model::{MICRO, MICRO_ARENA_BYTES, MICRO_GRAPH};
 use radarloc_core::ScanGeometry;
 use radarloc_host::dataset::oxford::Sequence;
@@ -38,10 +38,7 @@ fn bench_inference(c: &mut Criterion) {
     let macs = MICRO_GRAPH.total_cost().macs;
 
     let mut arena = vec![0i8; MICRO_ARENA_BYTES];
-    let mut net = or_die(Interpreter::new(
-        or_die(MicroModel::micro(&blob)),
-        &mut arena,
-    ));
+    let mut net = or_die(Interpreter::new(or_die(Model::micro(&blob)), &mut arena));
     let int = IntModel::new(or_die(read_blob(&blob)));
     let float = or_die(FloatModel::new(MICRO, Weights::init(&MICRO, 1)));
 

@@ -5,14 +5,14 @@
 
 use std::time::{Duration, Instant};
 
-use radarloc_core::interpreter::{Interpreter, MicroModel, Model, PaperModel};
-use radarloc_core::model::{Stage, MICRO, PAPER, PRESETS};
+use radarloc_core::blob::Blob;
+use radarloc_core::interpreter::{Interpreter, Model, COMPILED_PRESETS};
+use radarloc_core::model::{Stage, MICRO, PRESETS};
 use radarloc_core::polar::{PolarLut, TurnReport};
 use radarloc_core::Pose;
 
 use crate::dataset::oxford::RadarScan;
 use crate::frontend::lut_for;
-use crate::graph::host_graph;
 
 /// Wall time per stage of one scan.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -63,39 +63,65 @@ pub struct Localized {
     pub times: StageTimes,
 }
 
-/// Runs scans through a validated core model.
-pub trait Localize {
-    /// Name of the configuration.
-    fn name(&self) -> &'static str;
-    /// Localizes one scan.
-    fn localize(&mut self, scan: &RadarScan) -> Result<Localized, radarloc_core::Error>;
-}
-
-/// An interpreter with its own arena and the model's lookup table.
-struct CoreLocalizer<'b, const O: usize, const B: usize> {
-    name: &'static str,
+/// A validated core model with its arena and lookup table: scans in,
+/// poses out. One type for every preset.
+#[derive(Debug)]
+pub struct Localizer<'b> {
     lut: PolarLut<'static>,
-    net: Interpreter<'static, 'b, 'static, O, B>,
+    model: Model<'static, 'b>,
+    arena: Vec<i8>,
 }
 
-impl<const O: usize, const B: usize> Localize for CoreLocalizer<'_, O, B> {
-    fn name(&self) -> &'static str {
-        self.name
+impl<'b> Localizer<'b> {
+    /// Validates `blob` with the core's reader (parsed once): compiled
+    /// presets (MICRO, PAPER) use the core's compile-time graphs and plans,
+    /// the others the host's preset table ([`crate::graph::lowered`]).
+    pub fn open(blob: &'b [u8]) -> Result<Self, radarloc_core::Error> {
+        let parsed = Blob::parse(blob)?;
+        let found = parsed.header.config_fingerprint;
+        let model = match COMPILED_PRESETS
+            .iter()
+            .find(|p| p.config.fingerprint() == found)
+        {
+            Some(p) => Model::from_blob(p.config, p.graph, p.plan, parsed)?,
+            None => {
+                let l = crate::graph::lowered_by_fingerprint(found).ok_or(
+                    radarloc_core::Error::ConfigMismatch {
+                        found,
+                        expected: MICRO.fingerprint(),
+                    },
+                )?;
+                Model::from_blob(&l.config, l.graph.view(), l.plan.view(), parsed)?
+            }
+        };
+        Ok(Self {
+            lut: lut_for(model.scan_geometry(), model.grid())?,
+            arena: vec![0i8; model.arena_bytes()],
+            model,
+        })
     }
 
-    fn localize(&mut self, scan: &RadarScan) -> Result<Localized, radarloc_core::Error> {
+    /// Name of the configuration.
+    pub fn name(&self) -> &'static str {
+        PRESETS
+            .iter()
+            .find(|c| c.fingerprint() == self.model.blob().header.config_fingerprint)
+            .map_or("?", |c| c.name)
+    }
+
+    /// Localizes one scan.
+    pub fn localize(&mut self, scan: &RadarScan) -> Result<Localized, radarloc_core::Error> {
+        let mut net = Interpreter::new(self.model, &mut self.arena)?;
         let mut times = StageTimes::default();
         let mut last = Instant::now();
-        let graph = self.net.model().graph();
-        let (pose, report) = self
-            .net
-            .run_scan_with(&self.lut, &scan.polar(), |index, _, _| {
-                let now = Instant::now();
-                if let Some(op) = graph.ops().get(index) {
-                    times.add(op.tag.stage(), now - last);
-                }
-                last = now;
-            })?;
+        let graph = self.model.graph();
+        let (pose, report) = net.run_scan_with(&self.lut, &scan.polar(), |index, _, _| {
+            let now = Instant::now();
+            if let Some(op) = graph.ops().get(index) {
+                times.add(op.tag.stage(), now - last);
+            }
+            last = now;
+        })?;
         Ok(Localized {
             pose,
             report,
@@ -104,39 +130,7 @@ impl<const O: usize, const B: usize> Localize for CoreLocalizer<'_, O, B> {
     }
 }
 
-fn localizer<'b, const O: usize, const B: usize>(
-    name: &'static str,
-    model: Model<'static, 'b, O, B>,
-) -> Result<Box<dyn Localize + 'b>, radarloc_core::Error> {
-    let lut = lut_for(model.scan_geometry(), model.grid())?;
-    // The arena lives as long as the program (a host tool opens one model).
-    let arena: &'static mut [i8] = vec![0i8; model.arena_bytes()].leak();
-    Ok(Box::new(CoreLocalizer {
-        name,
-        lut,
-        net: Interpreter::new(model, arena)?,
-    }))
-}
-
-/// Validates `blob` with the core's reader and returns a localizer: MICRO
-/// and PAPER use their compile-time graphs, other presets a graph lowered now.
-pub fn open(blob: &[u8]) -> Result<Box<dyn Localize + '_>, radarloc_core::Error> {
-    let fingerprint = radarloc_core::blob::Blob::parse(blob)?
-        .header
-        .config_fingerprint;
-    if fingerprint == MICRO.fingerprint() {
-        return localizer(MICRO.name, MicroModel::micro(blob)?);
-    }
-    if fingerprint == PAPER.fingerprint() {
-        return localizer(PAPER.name, PaperModel::paper(blob)?);
-    }
-    let cfg = PRESETS
-        .iter()
-        .find(|c| c.fingerprint() == fingerprint)
-        .ok_or(radarloc_core::Error::ConfigMismatch {
-            found: fingerprint,
-            expected: MICRO.fingerprint(),
-        })?;
-    let graph = Box::leak(host_graph(cfg));
-    localizer(cfg.name, Model::new(cfg, graph, blob)?)
+/// [`Localizer::open`].
+pub fn open(blob: &[u8]) -> Result<Localizer<'_>, radarloc_core::Error> {
+    Localizer::open(blob)
 }

@@ -79,10 +79,7 @@ pub fn reference_layers(int: &IntModel, image: &[u8]) -> Vec<Vec<u8>> {
 }
 
 /// Every op's output of the core on `image`, with the interpreter's pose.
-pub fn core_layers<const O: usize, const B: usize>(
-    model: Model<'_, '_, O, B>,
-    image: &[u8],
-) -> (Vec<Vec<u8>>, radarloc_core::Pose) {
+pub fn core_layers(model: Model<'_, '_>, image: &[u8]) -> (Vec<Vec<u8>>, radarloc_core::Pose) {
     let mut arena = vec![0i8; model.arena_bytes()];
     let mut net = Interpreter::new(model, &mut arena).expect("interpreter");
     let mut layers = Vec::new();

@@ -10,7 +10,7 @@ use radarloc_core::blob::format::{
     BlobHeader, TensorRecord, CRC_BYTES, PAYLOAD_ALIGN, PREFIX_BYTES, TENSOR_RECORD_BYTES,
 };
 use radarloc_core::blob::Blob;
-use radarloc_core::interpreter::MicroModel;
+use radarloc_core::interpreter::Model;
 use radarloc_core::model::{preset, MICRO, MICRO_GRAPH};
 use radarloc_core::Error;
 use radarloc_host::tools::blob::{read_blob, write_blob};
@@ -29,7 +29,7 @@ fn align(n: usize) -> usize {
 }
 
 fn check(blob: &[u8]) -> Result<(), Error> {
-    MicroModel::micro(blob).map(|_| ())
+    Model::micro(blob).map(|_| ())
 }
 
 /// A blob from `header` and `payload` with correct lengths and CRC,

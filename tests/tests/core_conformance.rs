@@ -3,7 +3,7 @@
 //! fixture scans; and the three entry points (image, whole scan, pushed
 //! rows) give the same pose bits.
 
-use radarloc_core::interpreter::{Interpreter, MicroModel, PaperModel};
+use radarloc_core::interpreter::{Interpreter, Model};
 use radarloc_core::model::{
     MICRO, MICRO_ARENA_BYTES, MICRO_GRAPH, PAPER, PAPER_ARENA_BYTES, PAPER_GRAPH,
 };
@@ -25,7 +25,7 @@ fn micro_core_equals_integer_reference_on_every_layer() {
         let blob = write_blob(&q).unwrap();
         let int = IntModel::new(q);
         for (i, image) in images.iter().enumerate() {
-            let model = MicroModel::micro(&blob).unwrap();
+            let model = Model::micro(&blob).unwrap();
             assert_eq!(model.arena_bytes(), MICRO_ARENA_BYTES);
             let (core, pose) = core_layers(model, image);
             let reference = reference_layers(&int, image);
@@ -48,7 +48,7 @@ fn paper_core_equals_integer_reference_on_every_layer() {
     let q = seeded_quant_model(PAPER, 1, &images);
     let blob = write_blob(&q).unwrap();
     let int = IntModel::new(q);
-    let model = PaperModel::paper(&blob).unwrap();
+    let model = Model::paper(&blob).unwrap();
     assert_eq!(model.arena_bytes(), PAPER_ARENA_BYTES);
     let (core, _) = core_layers(model, &images[0]);
     let reference = reference_layers(&int, &images[0]);
@@ -62,7 +62,7 @@ fn image_scan_and_pushed_rows_give_the_same_pose() {
     let blob = write_blob(&q).unwrap();
     let lut = lut_for(ScanGeometry::CTS350X, MICRO.input).unwrap();
     let mut arena = vec![0i8; MICRO_ARENA_BYTES];
-    let mut net = Interpreter::new(MicroModel::micro(&blob).unwrap(), &mut arena).unwrap();
+    let mut net = Interpreter::new(Model::micro(&blob).unwrap(), &mut arena).unwrap();
     let mut rows = vec![0u8; stream_row_buffer_len(&ScanGeometry::CTS350X)];
     let mut image = vec![0u8; MICRO.input.pixels()];
     let mut conv = StreamingConverter::new(lut, true, &mut rows, &mut image).unwrap();
@@ -103,5 +103,5 @@ fn shipped_seeded_blob_is_reproducible() {
         made == shipped,
         "fixtures/models/micro-seeded.rlm is stale: remake it with fixtures/README.md's commands"
     );
-    MicroModel::micro(&shipped).unwrap();
+    Model::micro(&shipped).unwrap();
 }

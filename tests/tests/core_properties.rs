@@ -137,8 +137,9 @@ proptest! {
         let q = seeded_quant_model(cfg, seed, &imgs);
         let blob = write_blob(&q).unwrap();
         let int = IntModel::new(q);
+        let plan = graph.plan_arena();
         for (i, image) in imgs.iter().enumerate() {
-            let model = Model::new(&cfg, &*graph, &blob).unwrap();
+            let model = Model::new(&cfg, graph.view(), plan.view(), &blob).unwrap();
             let (core, _) = core_layers(model, image);
             let reference = reference_layers(&int, image);
             assert_layers_equal(&*graph, &core, &reference, &format!("{cfg:?} image {i}"));

@@ -2,13 +2,13 @@
 //! liveness-planned arena.
 //!
 //! ```no_run
-//! use radarloc_core::interpreter::{Interpreter, MicroModel};
+//! use radarloc_core::interpreter::{Interpreter, Model};
 //! use radarloc_core::model::MICRO_ARENA_BYTES;
 //! # fn blob() -> &'static [u8] { &[] }
 //! // The one static a firmware declares (RAM), plus the blob in flash:
 //! static mut ARENA: [i8; MICRO_ARENA_BYTES] = [0; MICRO_ARENA_BYTES];
 //! # fn main() -> Result<(), radarloc_core::Error> {
-//! let model = MicroModel::micro(blob())?;
+//! let model = Model::micro(blob())?;
 //! // SAFETY (firmware side): taken once, at start-up, by one owner.
 //! # #[allow(static_mut_refs, unsafe_code)]
 //! let arena = unsafe { &mut ARENA };
@@ -35,36 +35,82 @@ use core::ops::Range;
 use crate::blob::{Blob, TensorCursor};
 use crate::error::Error;
 use crate::kernels::{self as k, ConvInput, Dims, Window};
+use crate::model::arena::{ArenaPlan, PlanView};
+use crate::model::graph::GraphView;
 use crate::model::graph::{Branch, Op, OpKind, View};
 use crate::model::{
-    MicroGraph, PaperGraph, MICRO, MICRO_ARENA, MICRO_GRAPH, PAPER, PAPER_ARENA, PAPER_GRAPH,
+    MicroGraph, ModelConfig, PaperGraph, MICRO, MICRO_ARENA, MICRO_GRAPH, MICRO_SIZE, PAPER,
+    PAPER_ARENA, PAPER_GRAPH, PAPER_SIZE,
 };
 use crate::polar::{
     polar_to_cartesian, AzimuthRow, PolarLut, PolarScan, Progress, StreamingConverter, TurnReport,
 };
 use crate::pose::Pose;
 
-/// A MICRO model (see [`crate::model::MICRO`]).
-pub type MicroModel<'b> =
-    Model<'static, 'b, { crate::model::MICRO_SIZE.0 }, { crate::model::MICRO_SIZE.1 }>;
-/// A PAPER model (see [`crate::model::PAPER`]).
-pub type PaperModel<'b> =
-    Model<'static, 'b, { crate::model::PAPER_SIZE.0 }, { crate::model::PAPER_SIZE.1 }>;
-
-static MICRO_GRAPH_STATIC: MicroGraph = MICRO_GRAPH;
-static PAPER_GRAPH_STATIC: PaperGraph = PAPER_GRAPH;
-
-impl<'b> MicroModel<'b> {
-    /// Validates a MICRO blob.
-    pub fn micro(blob: &'b [u8]) -> Result<Self, Error> {
-        Model::with_plan(&MICRO, &MICRO_GRAPH_STATIC, MICRO_ARENA, Blob::parse(blob)?)
-    }
+/// A preset compiled into the crate: its configuration, its graph (lowered
+/// at compile time) and its arena plan (planned at compile time, so no
+/// planning code runs on the target).
+#[derive(Clone, Copy, Debug)]
+pub struct CompiledPreset {
+    /// The configuration.
+    pub config: &'static ModelConfig,
+    /// Its graph.
+    pub graph: GraphView<'static>,
+    /// Its arena plan.
+    pub plan: PlanView<'static>,
 }
 
-impl<'b> PaperModel<'b> {
+static MICRO_GRAPH_STATIC: MicroGraph = MICRO_GRAPH;
+static MICRO_PLAN_STATIC: ArenaPlan<{ MICRO_SIZE.1 }> = MICRO_ARENA;
+static PAPER_GRAPH_STATIC: PaperGraph = PAPER_GRAPH;
+static PAPER_PLAN_STATIC: ArenaPlan<{ PAPER_SIZE.1 }> = PAPER_ARENA;
+
+/// MICRO ([`crate::model::MICRO`]), compiled in.
+pub static MICRO_PRESET: CompiledPreset = CompiledPreset {
+    config: &MICRO,
+    graph: MICRO_GRAPH_STATIC.view(),
+    plan: MICRO_PLAN_STATIC.view(),
+};
+
+/// PAPER ([`crate::model::PAPER`]), compiled in.
+pub static PAPER_PRESET: CompiledPreset = CompiledPreset {
+    config: &PAPER,
+    graph: PAPER_GRAPH_STATIC.view(),
+    plan: PAPER_PLAN_STATIC.view(),
+};
+
+/// Every compiled preset, the table [`Model::open`] searches by fingerprint.
+pub static COMPILED_PRESETS: [&CompiledPreset; 2] = [&MICRO_PRESET, &PAPER_PRESET];
+
+impl<'b> Model<'static, 'b> {
+    /// Validates a blob of `preset`.
+    pub fn of_preset(preset: &CompiledPreset, blob: &'b [u8]) -> Result<Self, Error> {
+        Model::new(preset.config, preset.graph, preset.plan, blob)
+    }
+
+    /// Validates a MICRO blob (links only MICRO's graph into a firmware).
+    pub fn micro(blob: &'b [u8]) -> Result<Self, Error> {
+        Self::of_preset(&MICRO_PRESET, blob)
+    }
+
     /// Validates a PAPER blob.
     pub fn paper(blob: &'b [u8]) -> Result<Self, Error> {
-        Model::with_plan(&PAPER, &PAPER_GRAPH_STATIC, PAPER_ARENA, Blob::parse(blob)?)
+        Self::of_preset(&PAPER_PRESET, blob)
+    }
+
+    /// Validates a blob of whichever compiled preset its header names
+    /// ([`Error::ConfigMismatch`] against MICRO if none).
+    pub fn open(blob: &'b [u8]) -> Result<Self, Error> {
+        let parsed = Blob::parse(blob)?;
+        let found = parsed.header.config_fingerprint;
+        let preset = COMPILED_PRESETS
+            .iter()
+            .find(|p| p.config.fingerprint() == found)
+            .ok_or(Error::ConfigMismatch {
+                found,
+                expected: MICRO.fingerprint(),
+            })?;
+        Model::from_blob(preset.config, preset.graph, preset.plan, parsed)
     }
 }
 
@@ -88,16 +134,16 @@ enum Source<'i> {
 
 /// Runs a [`Model`] in a caller-owned arena.
 #[derive(Debug)]
-pub struct Interpreter<'g, 'b, 'a, const O: usize, const B: usize> {
-    model: Model<'g, 'b, O, B>,
+pub struct Interpreter<'g, 'b, 'a> {
+    model: Model<'g, 'b>,
     arena: &'a mut [i8],
     p_norm: [f32; 3],
     log_q: [f32; 3],
 }
 
-impl<'g, 'b, 'a, const O: usize, const B: usize> Interpreter<'g, 'b, 'a, O, B> {
+impl<'g, 'b, 'a> Interpreter<'g, 'b, 'a> {
     /// An interpreter over `arena` (at least [`Model::arena_bytes`] bytes).
-    pub fn new(model: Model<'g, 'b, O, B>, arena: &'a mut [i8]) -> Result<Self, Error> {
+    pub fn new(model: Model<'g, 'b>, arena: &'a mut [i8]) -> Result<Self, Error> {
         let needed = model.arena_bytes();
         if arena.len() < needed {
             return Err(Error::ArenaTooSmall {
@@ -114,7 +160,7 @@ impl<'g, 'b, 'a, const O: usize, const B: usize> Interpreter<'g, 'b, 'a, O, B> {
     }
 
     /// The model.
-    pub const fn model(&self) -> &Model<'g, 'b, O, B> {
+    pub const fn model(&self) -> &Model<'g, 'b> {
         &self.model
     }
 

@@ -10,8 +10,8 @@ use crate::blob::{
 };
 use crate::error::Error;
 use crate::geometry::{CartesianGrid, ScanGeometry};
-use crate::model::arena::ArenaPlan;
-use crate::model::graph::{BufferKind, Graph, Op, OpKind, View};
+use crate::model::arena::PlanView;
+use crate::model::graph::{BufferKind, GraphView, Op, OpKind, View};
 use crate::model::ModelConfig;
 
 /// Shift range every requantization stage must respect.
@@ -20,9 +20,9 @@ pub const SHIFT_RANGE: core::ops::RangeInclusive<i32> = -31..=30;
 /// A model ready to run: the compiled graph, its arena plan and a blob that
 /// passed every check. Borrows the blob (zero-copy, e.g. from flash).
 #[derive(Clone, Copy, Debug)]
-pub struct Model<'g, 'b, const O: usize, const B: usize> {
-    graph: &'g Graph<O, B>,
-    plan: ArenaPlan<B>,
+pub struct Model<'g, 'b> {
+    graph: GraphView<'g>,
+    plan: PlanView<'g>,
     blob: Blob<'b>,
 }
 
@@ -41,10 +41,7 @@ const fn vector(role: Role, n: u16) -> Need {
 }
 
 /// The tensors op `op` takes, in role order (at most four).
-fn needs<const O: usize, const B: usize>(
-    g: &Graph<O, B>,
-    op: &Op,
-) -> Result<[Option<Need>; 4], Error> {
+fn needs(g: GraphView<'_>, op: &Op) -> Result<[Option<Need>; 4], Error> {
     let cout = op.output.c;
     let cin = op.in_channels();
     let requant = |n| {
@@ -93,13 +90,13 @@ fn needs<const O: usize, const B: usize>(
     })
 }
 
-fn is_output<const O: usize, const B: usize>(g: &Graph<O, B>, v: View) -> bool {
+fn is_output(g: GraphView<'_>, v: View) -> bool {
     g.buffer_at(v.buffer)
         .is_some_and(|b| b.kind == BufferKind::Output)
 }
 
 /// Every view inside its buffer; int8 ops write int8 buffers; outputs are 3 floats.
-fn check_graph<const O: usize, const B: usize>(g: &Graph<O, B>) -> Result<(), Error> {
+fn check_graph(g: GraphView<'_>) -> Result<(), Error> {
     if g.overflowed()
         || g.ops().is_empty()
         || g.ops().first().map(|o| o.kind) != Some(OpKind::Quantize)
@@ -132,34 +129,46 @@ fn check_graph<const O: usize, const B: usize>(g: &Graph<O, B>) -> Result<(), Er
     Ok(())
 }
 
-impl<'g, 'b, const O: usize, const B: usize> Model<'g, 'b, O, B> {
+/// A plan with an offset for every buffer, each int8 buffer inside the
+/// arena it sizes.
+fn check_plan(g: GraphView<'_>, plan: PlanView<'_>) -> Result<(), Error> {
+    if plan.offsets.len() < g.buffer_count() {
+        return Err(Error::InvalidGraph);
+    }
+    for (b, &offset) in g.buffers().iter().zip(plan.offsets) {
+        let end = offset.checked_add(b.shape.elems());
+        if b.kind == BufferKind::Int8 && end.is_none_or(|e| e > plan.size) {
+            return Err(Error::InvalidGraph);
+        }
+    }
+    Ok(())
+}
+
+impl<'g, 'b> Model<'g, 'b> {
     /// Validates `blob` for network `cfg` lowered to `graph` (which must be
-    /// [`lower`](crate::model::lower)`(cfg)`), checking integrity, the
-    /// configuration, the geometry, every buffer record and every tensor.
-    pub fn new(cfg: &ModelConfig, graph: &'g Graph<O, B>, blob: &'b [u8]) -> Result<Self, Error> {
-        Self::from_blob(cfg, graph, Blob::parse(blob)?)
+    /// [`lower`](crate::model::lower)`(cfg)`, viewed) with `plan` (its
+    /// [`plan_arena`](crate::model::Graph::plan_arena)), checking
+    /// integrity, the configuration, the geometry, every buffer record and
+    /// every tensor.
+    pub fn new(
+        cfg: &ModelConfig,
+        graph: GraphView<'g>,
+        plan: PlanView<'g>,
+        blob: &'b [u8],
+    ) -> Result<Self, Error> {
+        Self::from_blob(cfg, graph, plan, Blob::parse(blob)?)
     }
 
     /// [`Self::new`] for a blob whose integrity [`Blob::parse`] has already
     /// checked (a host tool that reads the header first parses once).
     pub fn from_blob(
         cfg: &ModelConfig,
-        graph: &'g Graph<O, B>,
-        blob: Blob<'b>,
-    ) -> Result<Self, Error> {
-        Self::with_plan(cfg, graph, graph.plan_arena(), blob)
-    }
-
-    /// [`Self::new`] with `graph`'s arena plan computed beforehand: the
-    /// presets pass their compile-time plans (`MICRO_ARENA`), so no planning
-    /// code, and none of its index arithmetic, runs on the target.
-    pub(crate) fn with_plan(
-        cfg: &ModelConfig,
-        graph: &'g Graph<O, B>,
-        plan: ArenaPlan<B>,
+        graph: GraphView<'g>,
+        plan: PlanView<'g>,
         blob: Blob<'b>,
     ) -> Result<Self, Error> {
         check_graph(graph)?;
+        check_plan(graph, plan)?;
         let model = Self { graph, plan, blob };
         model.check_header(cfg)?;
         model.check_buffers()?;
@@ -334,13 +343,13 @@ impl<'g, 'b, const O: usize, const B: usize> Model<'g, 'b, O, B> {
     }
 
     /// The graph.
-    pub const fn graph(&self) -> &'g Graph<O, B> {
+    pub const fn graph(&self) -> GraphView<'g> {
         self.graph
     }
 
     /// The arena plan.
-    pub const fn plan(&self) -> &ArenaPlan<B> {
-        &self.plan
+    pub const fn plan(&self) -> PlanView<'g> {
+        self.plan
     }
 
     /// Arena bytes [`Interpreter::new`](super::Interpreter::new) needs.

@@ -23,6 +23,26 @@ pub struct ArenaPlan<const B: usize> {
     pub size: usize,
 }
 
+/// An [`ArenaPlan`] borrowed: what a [`Model`](crate::interpreter::Model)
+/// holds, whatever the plan's capacity.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct PlanView<'p> {
+    /// Byte offset of buffer `i` (0 for buffers not in the arena).
+    pub offsets: &'p [usize],
+    /// Arena bytes the plan needs.
+    pub size: usize,
+}
+
+impl<const B: usize> ArenaPlan<B> {
+    /// This plan borrowed.
+    pub const fn view(&self) -> PlanView<'_> {
+        PlanView {
+            offsets: &self.offsets,
+            size: self.size,
+        }
+    }
+}
+
 const fn round_up(n: usize) -> usize {
     n.div_ceil(ARENA_ALIGN) * ARENA_ALIGN
 }

@@ -6,7 +6,7 @@
 use std::sync::OnceLock;
 
 use radarloc_core::blob::format::{CRC_BYTES, PREFIX_BYTES};
-use radarloc_core::interpreter::MicroModel;
+use radarloc_core::interpreter::Model;
 use radarloc_core::model::MICRO_ARENA_BYTES;
 use radarloc_core::polar::{builtin, polar_to_cartesian};
 use radarloc_core::Interpreter;
@@ -58,7 +58,7 @@ pub fn run_resigned(data: &[u8]) -> Outcome {
 }
 
 fn check(blob: &[u8]) -> Outcome {
-    let core = MicroModel::micro(blob);
+    let core = Model::micro(blob);
     let host = read_blob(blob);
     match (&core, &host) {
         (Ok(_), Ok(_)) | (Err(_), Err(_)) => {}

@@ -12,7 +12,7 @@ use radarloc_core::ScanGeometry;
 use crate::dataset::oxford::{RadarScan, Sequence};
 use crate::eval::baseline::NearestNeighbour;
 use crate::frontend::model_input;
-use crate::localize::Localize;
+use crate::localize::Localizer;
 use crate::pose::{exp_quaternion, rotation_error_deg, Target};
 use crate::reference::float::FloatModel;
 
@@ -160,7 +160,7 @@ pub type Baseline<'a> = (&'a NearestNeighbour, ModelConfig);
 /// once; `tick` after each scan.
 pub fn eval_sequence(
     float: Option<&FloatModel>,
-    mut int8: Option<&mut dyn Localize>,
+    mut int8: Option<&mut Localizer<'_>>,
     nn: Option<Baseline<'_>>,
     seq: &Sequence,
     tick: &dyn Fn(),

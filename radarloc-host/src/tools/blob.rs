@@ -125,8 +125,11 @@ pub fn read_blob(blob: &[u8]) -> Result<QuantModel, ModelError> {
                 h.config_fingerprint
             ))
         })?;
-    let graph = crate::graph::host_graph(&cfg);
-    radarloc_core::interpreter::Model::from_blob(&cfg, &*graph, d).map_err(core_err)?;
+    let lowered = crate::graph::lowered_by_fingerprint(cfg.fingerprint())
+        .ok_or_else(|| ModelError::Blob(format!("{} is not lowered", cfg.name)))?;
+    let graph = &lowered.graph;
+    radarloc_core::interpreter::Model::from_blob(&cfg, graph.view(), lowered.plan.view(), d)
+        .map_err(core_err)?;
     let buffers: Vec<BufferRecord> = h
         .buffers
         .chunks_exact(BUFFER_RECORD_BYTES)

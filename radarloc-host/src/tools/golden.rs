@@ -40,8 +40,7 @@
 
 use std::path::{Path, PathBuf};
 
-use radarloc_core::interpreter::{Interpreter, MicroModel, Model, PaperModel};
-use radarloc_core::model::{MICRO, PAPER};
+use radarloc_core::interpreter::{Interpreter, Model, COMPILED_PRESETS};
 use radarloc_core::polar::{stream_row_buffer_len, PolarLut, StreamingConverter};
 use radarloc_core::{Pose, ScanGeometry, ROW_META_BYTES};
 
@@ -163,8 +162,8 @@ fn cut(scan: &RadarScan, bins: usize) -> Result<RadarScan, radarloc_core::Error>
 }
 
 /// Pushes `scan` row by row through the core, CRC-ing every op's output.
-fn core_vectors<const O: usize, const B: usize>(
-    model: Model<'_, '_, O, B>,
+fn core_vectors(
+    model: Model<'_, '_>,
     lut: PolarLut<'_>,
     scan: &RadarScan,
     index: usize,
@@ -196,12 +195,12 @@ pub fn make(blob: &[u8], scans: &[RadarScan]) -> Result<Golden, GoldenError> {
         .first()
         .map_or(ScanGeometry::CTS350X, |s| *s.geometry());
     let lut = lut_for(geometry, cfg.input)?;
-    // The core validates the blob once; each scan runs a copy of the model.
-    let micro = (cfg == MICRO)
-        .then(|| MicroModel::micro(blob))
-        .transpose()?;
-    let paper = (cfg == PAPER)
-        .then(|| PaperModel::paper(blob))
+    // The core validates the blob once (a preset compiled into the core:
+    // the firmware runs those); each scan runs a copy of the model.
+    let core = COMPILED_PRESETS
+        .iter()
+        .any(|p| *p.config == cfg)
+        .then(|| Model::open(blob))
         .transpose()?;
     let stored_bins = bins_read(&geometry, &cfg.input);
     let mut golden = Golden {
@@ -220,11 +219,10 @@ pub fn make(blob: &[u8], scans: &[RadarScan]) -> Result<Golden, GoldenError> {
                 bins: stored_bins,
             });
         }
-        let expected = match (micro, paper) {
-            (Some(m), _) => core_vectors(m, lut, &scan, index)?,
-            (None, Some(p)) => core_vectors(p, lut, &scan, index)?,
-            (None, None) => return Err(GoldenError::Preset(cfg.name.into())),
+        let Some(core) = core else {
+            return Err(GoldenError::Preset(cfg.name.into()));
         };
+        let expected = core_vectors(core, lut, &scan, index)?;
         let mut reference_layers = Vec::new();
         reference.forward_with(&image, &mut |_, _, out| {
             reference_layers.push(out.checksum());

@@ -17,7 +17,7 @@ use core::ptr::addr_of_mut;
 use cortex_m_rt::entry;
 use cortex_m_semihosting::{debug, hprintln};
 use radarloc_core::blob::{crc32, Crc32};
-use radarloc_core::interpreter::{Interpreter, MicroModel};
+use radarloc_core::interpreter::{Interpreter, Model};
 use radarloc_core::model::{Stage, MICRO_ARENA_BYTES};
 use radarloc_core::polar::{builtin, stream_row_buffer_len, Progress, StreamingConverter};
 use radarloc_core::{LayerOutput, ScanGeometry};
@@ -113,7 +113,7 @@ fn main() -> ! {
             &mut *addr_of_mut!(ROW),
         )
     };
-    let model = MicroModel::micro(BLOB).unwrap_or_else(|e| fail(format_args!("blob: {e:?}")));
+    let model = Model::micro(BLOB).unwrap_or_else(|e| fail(format_args!("blob: {e:?}")));
     let graph = model.graph();
     let ops = graph.op_count();
     if ops != golden.ops {

@@ -15,7 +15,7 @@ use core::hint::black_box;
 use core::ptr::{addr_of_mut, write_volatile};
 
 use cortex_m_rt::entry;
-use radarloc_core::interpreter::{Interpreter, MicroModel};
+use radarloc_core::interpreter::{Interpreter, Model};
 use radarloc_core::model::MICRO_ARENA_BYTES;
 use radarloc_core::polar::{builtin, stream_row_buffer_len, AzimuthRow, StreamingConverter};
 use radarloc_core::ScanGeometry;
@@ -69,7 +69,7 @@ fn main() -> ! {
             &mut *addr_of_mut!(IMAGE),
         )
     };
-    let Ok(model) = MicroModel::micro(black_box(BLOB)) else {
+    let Ok(model) = Model::micro(black_box(BLOB)) else {
         report(1);
         radarloc_firmware::halt()
     };

@@ -476,6 +476,63 @@ impl<const OPS: usize, const BUFS: usize> Graph<OPS, BUFS> {
     }
 }
 
+/// A lowered graph borrowed as slices: what a
+/// [`Model`](crate::interpreter::Model) runs, the same type whatever
+/// capacities its [`Graph`] was built with.
+#[derive(Clone, Copy, Debug)]
+pub struct GraphView<'g> {
+    ops: &'g [Op],
+    buffers: &'g [Buffer],
+    overflow: bool,
+}
+
+impl<'g> GraphView<'g> {
+    /// Ops in execution order.
+    pub const fn ops(&self) -> &'g [Op] {
+        self.ops
+    }
+
+    /// Buffers.
+    pub const fn buffers(&self) -> &'g [Buffer] {
+        self.buffers
+    }
+
+    /// Buffer `id`, if it exists.
+    pub const fn buffer_at(&self, id: u16) -> Option<&'g Buffer> {
+        if (id as usize) < self.buffers.len() {
+            Some(&self.buffers[id as usize])
+        } else {
+            None
+        }
+    }
+
+    /// Number of ops.
+    pub const fn op_count(&self) -> usize {
+        self.ops.len()
+    }
+
+    /// Number of buffers.
+    pub const fn buffer_count(&self) -> usize {
+        self.buffers.len()
+    }
+
+    /// Whether the graph it views was truncated (capacities too small).
+    pub const fn overflowed(&self) -> bool {
+        self.overflow
+    }
+}
+
+impl<const OPS: usize, const BUFS: usize> Graph<OPS, BUFS> {
+    /// This graph as slices.
+    pub const fn view(&self) -> GraphView<'_> {
+        GraphView {
+            ops: self.ops(),
+            buffers: self.buffers(),
+            overflow: self.overflow,
+        }
+    }
+}
+
 /// Output size of a window op.
 pub const fn window_out(size: u16, k: u8, stride: u8, pad: u8) -> u16 {
     let padded = size as i32 + 2 * pad as i32 - k as i32;

@@ -187,8 +187,7 @@ impl Eval {
             bar.set_message(name.clone());
             let r = eval_sequence(
                 float.as_ref(),
-                int8.as_deref_mut()
-                    .map(|l| l as &mut dyn radarloc_host::localize::Localize),
+                int8.as_mut(),
                 nn.as_ref().map(|db| (db, cfg)),
                 &seq,
                 &|| bar.inc(1),
