@@ -16,7 +16,6 @@ use radarloc_core::model::{Encoder, ModelConfig};
 use serde::Serialize;
 
 use crate::graph::host_graph;
-use crate::tools::inspect::tag_name;
 use crate::weights::names::{op_tensors, BN_EPS, TRANSLATION_MEAN, TRANSLATION_STD};
 
 /// Format version of the description.
@@ -211,7 +210,7 @@ fn op_desc(index: usize, op: &Op, resnet: bool, output_buffer: bool) -> OpDesc {
         |x: Option<(String, Vec<usize>)>| x.map(|(name, shape)| TensorDesc { name, shape });
     OpDesc {
         index,
-        name: tag_name(op.tag),
+        name: crate::weights::names::layer_name(op.tag, resnet),
         kind: op.kind.into(),
         inputs: op
             .inputs

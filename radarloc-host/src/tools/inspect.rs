@@ -2,7 +2,9 @@
 //! bytes of a configuration, the peak of live activations (the lower bound
 //! of any arena) and the totals, for people (a table) or machines (JSON).
 
-use radarloc_core::model::graph::{BufferKind, Op, OpKind, Tag};
+use radarloc_core::model::graph::{BufferKind, Op, OpKind};
+
+use crate::weights::names::{is_resnet, layer_name};
 use radarloc_core::model::ModelConfig;
 use radarloc_core::polar::PolarLut;
 use radarloc_core::ScanGeometry;
@@ -60,39 +62,6 @@ pub struct Inspection {
     pub polar_row_bytes: u64,
 }
 
-/// A readable name of an op.
-pub fn tag_name(tag: Tag) -> String {
-    match tag {
-        Tag::Empty => "-".into(),
-        Tag::Input => "input".into(),
-        Tag::AttPool { i } => format!("attention.pool{i}"),
-        Tag::AttNode { i, j } => format!("attention.x{i}_{j}"),
-        Tag::AttUp { i, j } => format!("attention.up{i}_{j}"),
-        Tag::AttMean => "attention.mean".into(),
-        Tag::AttOut => "attention.out".into(),
-        Tag::AttSigmoid => "attention.sigmoid".into(),
-        Tag::AttMask => "attention.mask×input".into(),
-        Tag::Stem => "encoder.stem".into(),
-        Tag::StemPool => "encoder.stem_pool".into(),
-        Tag::DenseNorm { b, l } => format!("encoder.block{}.layer{}.norm1", b + 1, l + 1),
-        Tag::DenseBottleneck { b, l } => format!("encoder.block{}.layer{}.conv1", b + 1, l + 1),
-        Tag::DenseConv { b, l } => format!("encoder.block{}.layer{}.conv2", b + 1, l + 1),
-        Tag::TransitionNorm { b } => format!("encoder.transition{}.norm", b + 1),
-        Tag::TransitionConv { b } => format!("encoder.transition{}.conv", b + 1),
-        Tag::TransitionPool { b } => format!("encoder.transition{}.pool", b + 1),
-        Tag::FinalNorm => "encoder.norm_final".into(),
-        Tag::ResConv1 { s, b } => format!("encoder.layer{}.{b}.conv1", s + 1),
-        Tag::ResConv2 { s, b } => format!("encoder.layer{}.{b}.conv2", s + 1),
-        Tag::ResDown { s, b } => format!("encoder.layer{}.{b}.downsample", s + 1),
-        Tag::ResAdd { s, b } => format!("encoder.layer{}.{b}.add", s + 1),
-        Tag::Gap => "global_avg_pool".into(),
-        Tag::Fc => "fc".into(),
-        Tag::Head { branch, layer } => {
-            format!("head.{}.{layer}", branch.name())
-        }
-    }
-}
-
 fn kind_name(op: &Op) -> String {
     match op.kind {
         OpKind::Quantize => "quantize".into(),
@@ -134,7 +103,7 @@ pub fn inspect(cfg: &ModelConfig) -> Inspection {
             let s = g.buffers()[usize::from(op.output.buffer)].shape;
             LayerRow {
                 index,
-                name: tag_name(op.tag),
+                name: layer_name(op.tag, is_resnet(cfg)),
                 kind: kind_name(op),
                 output: [op.output.c, s.h, s.w],
                 macs: c.macs,

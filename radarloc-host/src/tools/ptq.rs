@@ -25,7 +25,9 @@ use crate::reference::tflite::quantize_multiplier;
 /// The calibration report: one line per int8 quantization group that saw
 /// values, with the op that first writes it, the range seen, the scale and
 /// zero point chosen and the share of values clipped.
-pub fn calibration_report(g: &HostGraph, ranges: &[GroupRange]) -> String {
+pub fn calibration_report(model: &FloatModel, ranges: &[GroupRange]) -> String {
+    let g = model.graph();
+    let resnet = crate::weights::names::is_resnet(model.config());
     let quant = buffer_quantization(g, ranges);
     let mut text = format!(
         "{:>5}  {:<34} {:>12} {:>12} {:>12} {:>5} {:>10}\n",
@@ -41,7 +43,9 @@ pub fn calibration_report(g: &HostGraph, ranges: &[GroupRange]) -> String {
             .ops()
             .iter()
             .find(|op| usize::from(g.buffers()[usize::from(op.output.buffer)].group) == id)
-            .map_or_else(String::new, |op| crate::tools::inspect::tag_name(op.tag));
+            .map_or_else(String::new, |op| {
+                crate::weights::names::layer_name(op.tag, resnet)
+            });
         text.push_str(&format!(
             "{id:>5}  {producer:<34} {:>12.5} {:>12.5} {:>12.6} {:>5} {:>10.4}\n",
             r.min,

@@ -35,6 +35,48 @@ fn res_block(s: u8, b: u8) -> String {
     format!("encoder.layer{}.{}", s + 1, b)
 }
 
+/// The one name of the layer `tag` marks, everywhere (`inspect`,
+/// `run-reference`, the calibration report, the graph JSON): for a layer
+/// with trained tensors, the module they belong to (its conv or linear, or
+/// the BatchNorm of a pre-activation); `resnet` selects ResNet's stem
+/// names (torchvision's: `conv1`, `maxpool`; DenseNet's `conv0`, `pool0`).
+pub fn layer_name(tag: Tag, resnet: bool) -> String {
+    match tag {
+        Tag::Empty => "-".into(),
+        Tag::Input => "input".into(),
+        Tag::AttPool { i } => format!("attention.pool{i}"),
+        Tag::AttNode { i, j } => format!("attention.x{i}_{j}"),
+        Tag::AttUp { i, j } => format!("attention.up{i}_{j}"),
+        Tag::AttMean => "attention.mean".into(),
+        Tag::AttOut => "attention.out".into(),
+        Tag::AttSigmoid => "attention.sigmoid".into(),
+        Tag::AttMask => "attention.mask×input".into(),
+        Tag::Stem if resnet => "encoder.conv1".into(),
+        Tag::Stem => "encoder.conv0".into(),
+        Tag::StemPool if resnet => "encoder.maxpool".into(),
+        Tag::StemPool => "encoder.pool0".into(),
+        Tag::DenseNorm { b, l } => format!("{}.norm1", dense_layer(b, l)),
+        Tag::DenseBottleneck { b, l } => format!("{}.conv1", dense_layer(b, l)),
+        Tag::DenseConv { b, l } => format!("{}.conv2", dense_layer(b, l)),
+        Tag::TransitionNorm { b } => format!("encoder.transition{}.norm", b + 1),
+        Tag::TransitionConv { b } => format!("encoder.transition{}.conv", b + 1),
+        Tag::TransitionPool { b } => format!("encoder.transition{}.pool", b + 1),
+        Tag::FinalNorm => "encoder.norm_final".into(),
+        Tag::ResConv1 { s, b } => format!("{}.conv1", res_block(s, b)),
+        Tag::ResConv2 { s, b } => format!("{}.conv2", res_block(s, b)),
+        Tag::ResDown { s, b } => format!("{}.downsample", res_block(s, b)),
+        Tag::ResAdd { s, b } => format!("{}.add", res_block(s, b)),
+        Tag::Gap => "global_avg_pool".into(),
+        Tag::Fc => "fc".into(),
+        Tag::Head { branch, layer } => format!("head.{}.{layer}", branch.name()),
+    }
+}
+
+/// Whether `cfg` names its layers as a ResNet (see [`layer_name`]).
+pub fn is_resnet(cfg: &radarloc_core::model::ModelConfig) -> bool {
+    matches!(cfg.encoder, radarloc_core::model::Encoder::ResNet(_))
+}
+
 /// (conv/linear module, following BatchNorm module) of a tag.
 fn modules(tag: Tag, resnet: bool) -> (Option<String>, Option<String>) {
     let both = |m: String, bn: String| (Some(m), Some(bn));
@@ -146,4 +188,36 @@ pub fn all_tensors<'a>(
     out.push((TRANSLATION_MEAN.into(), vec![3]));
     out.push((TRANSLATION_STD.into(), vec![3]));
     out
+}
+
+#[cfg(test)]
+mod layer_name_tests {
+    use super::*;
+    use radarloc_core::model::PRESETS;
+
+    /// One name per layer: every trained tensor of an op lives under the
+    /// op's layer name (its conv/linear) or is the BatchNorm it names, and
+    /// no two ops share a name.
+    #[test]
+    fn tensors_live_under_their_layer_name_and_names_are_unique() {
+        for cfg in PRESETS {
+            let g = crate::graph::host_graph(cfg);
+            let resnet = is_resnet(cfg);
+            let mut seen = std::collections::BTreeSet::new();
+            for op in g.ops() {
+                let name = layer_name(op.tag, resnet);
+                assert!(seen.insert(name.clone()), "{}: {name} twice", cfg.name);
+                let t = op_tensors(op, resnet);
+                if let Some((w, _)) = &t.weight {
+                    assert!(
+                        w.starts_with(&format!("{name}.")),
+                        "{}: {w} under {name}",
+                        cfg.name
+                    );
+                } else if let Some((bn, _)) = &t.bn {
+                    assert_eq!(bn, &name, "{}", cfg.name);
+                }
+            }
+        }
+    }
 }

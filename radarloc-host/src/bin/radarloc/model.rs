@@ -9,8 +9,9 @@ use radarloc_host::pose::denormalize;
 use radarloc_host::reference::float::FloatModel;
 use radarloc_host::reference::int::IntModel;
 use radarloc_host::tools::blob::{read_blob, write_blob};
-use radarloc_host::tools::inspect::{inspect, render, tag_name};
+use radarloc_host::tools::inspect::{inspect, render};
 use radarloc_host::tools::ptq::{calibrate, calibration_report, quantize};
+use radarloc_host::weights::names::{is_resnet, layer_name};
 use radarloc_host::weights::Weights;
 
 use crate::common::{
@@ -149,7 +150,7 @@ impl Pack {
         let q = quantize(&model, &ranges, RADAR)?;
         let blob = write_blob(&q)?;
         write(&self.out, &blob)?;
-        let text = calibration_report(model.graph(), &ranges);
+        let text = calibration_report(&model, &ranges);
         match &self.report {
             Some(path) => write(path, &text)?,
             None => out!("{text}")?,
@@ -190,7 +191,7 @@ impl RunReference {
         let mut lines = String::new();
         let mut failure: Option<String> = None;
         let raw = int.forward_with(&image, &mut |index, op, out| {
-            let name = tag_name(op.tag);
+            let name = layer_name(op.tag, is_resnet(&cfg));
             let bytes = out.to_bytes();
             lines.push_str(&format!(
                 "{index:>4} {name:<34} {:>8} {:#010x}\n",
