@@ -83,6 +83,25 @@ fn main() {
         let _ = writeln!(src, "/// Flash bytes of [`{name}`]'s entries.");
         let _ = writeln!(src, "pub const {name}_BYTES: usize = {};", lut.bytes());
     }
+    let names: Vec<String> = GRIDS
+        .iter()
+        .map(|&(name, _, _)| format!("&{name}"))
+        .collect();
+    let _ = writeln!(
+        src,
+        "/// Every built-in table (using it links them all: {} bytes of entries).",
+        GRIDS
+            .iter()
+            .map(|&(name, _, _)| format!("{name}_BYTES"))
+            .collect::<Vec<_>>()
+            .join(" + ")
+    );
+    let _ = writeln!(
+        src,
+        "pub static ALL: [&PolarLut<'static>; {}] = [{}];",
+        GRIDS.len(),
+        names.join(", ")
+    );
     let out = std::path::PathBuf::from(std::env::var_os("OUT_DIR").expect("OUT_DIR set by cargo"));
     std::fs::write(out.join("builtin_luts.rs"), src).expect("write builtin_luts.rs");
 }

@@ -15,18 +15,8 @@ pub fn lut_for(
     geometry: ScanGeometry,
     grid: CartesianGrid,
 ) -> Result<PolarLut<'static>, radarloc_core::Error> {
-    let builtins = [
-        builtin::OXFORD_512_0_25,
-        builtin::GRID_256_0_5,
-        builtin::GRID_224_0_5,
-        builtin::GRID_128_1_0,
-        builtin::GRID_64_1_5,
-    ];
-    if let Some(lut) = builtins
-        .into_iter()
-        .find(|l| *l.geometry() == geometry && *l.grid() == grid)
-    {
-        return Ok(lut);
+    if let Some(lut) = builtin::find(&geometry, &grid) {
+        return Ok(*lut);
     }
     let storage = vec![LutEntry::ZERO; PolarLut::capacity_for(&grid)].leak();
     PolarLut::build(geometry, grid, storage)

@@ -19,3 +19,14 @@ mod generated {
 }
 
 pub use generated::*;
+
+/// The built-in table of `geometry` and `grid`, if there is one (searches
+/// [`ALL`], so a program that calls it links every table).
+pub fn find(
+    geometry: &crate::ScanGeometry,
+    grid: &crate::CartesianGrid,
+) -> Option<&'static crate::polar::PolarLut<'static>> {
+    ALL.iter()
+        .copied()
+        .find(|l| l.geometry() == geometry && l.grid() == grid)
+}

@@ -54,12 +54,9 @@ fn streamed(lut: &PolarLut<'_>, data: &[u8], crossover: bool) -> (Vec<u8>, TurnR
 
 #[test]
 fn builtin_tables_equal_runtime_built_ones() {
-    for lut in [
-        builtin::OXFORD_512_0_25,
-        builtin::GRID_256_0_5,
-        builtin::GRID_224_0_5,
-        builtin::GRID_128_1_0,
-    ] {
+    assert_eq!(builtin::ALL.len(), 5);
+    for lut in builtin::ALL {
+        assert!(builtin::find(lut.geometry(), lut.grid()).is_some_and(|f| core::ptr::eq(f, lut)));
         let (storage, len) = build(*lut.geometry(), *lut.grid());
         assert_eq!(&storage[..len], lut.entries());
         let words = lut.exception_words().len();

@@ -7,36 +7,8 @@
 //! independent of the core); the host core must agree with it on every
 //! layer, or no vectors are written.
 //!
-//! # Files
-//!
-//! All integers little-endian.
-//!
-//! `scans.bin`: the scans as the radar delivers them, each row cut after the
-//! last range bin the model's lookup table reads (the firmware pads the rest
-//! with zeros; [`make`] checks that this changes no output bit):
-//!
-//! | bytes | field |
-//! | --- | --- |
-//! | 4 | magic `RLSC` |
-//! | 2 | version (1) |
-//! | 2 | scans `S` |
-//! | 2 | azimuths `A` per scan |
-//! | 2 | range bins `R` of a full row |
-//! | 2 | stored bins `K ≤ R` per row |
-//! | 2 | reserved (0) |
-//! | `S·A·(11 + K)` | rows: i64 timestamp µs, u16 encoder, u8 valid flag, `K` power bytes |
-//!
-//! `golden.bin`:
-//!
-//! | bytes | field |
-//! | --- | --- |
-//! | 4 | magic `RLGV` |
-//! | 2 | version (1) |
-//! | 2 | scans `S` |
-//! | 2 | ops `N` per scan |
-//! | 2 | reserved (0) |
-//! | 4 | the blob's own CRC-32 (its last 4 bytes: the CRC of everything before them) |
-//! | `S·(4·N + 4·16)` | per scan: `N` layer CRC-32s (int8 bytes, or f32 LE bytes of a last layer), then 16 f32 bit patterns: p_norm (3), log q (3), translation (3), q as w, x, y, z (4), and 3 zero words |
+//! The format of `scans.bin` and `golden.bin` is defined once, in the
+//! no_std crate `radarloc-golden` (which the firmware reads them with).
 
 use std::path::{Path, PathBuf};
 
@@ -49,14 +21,7 @@ use crate::frontend::{lut_for, model_input};
 use crate::reference::int::IntModel;
 use crate::tools::blob::read_blob;
 
-/// Magic of `scans.bin`.
-pub const SCANS_MAGIC: [u8; 4] = *b"RLSC";
-/// Magic of `golden.bin`.
-pub const GOLDEN_MAGIC: [u8; 4] = *b"RLGV";
-/// Version of both files.
-pub const VERSION: u16 = 1;
-/// f32 words of pose per scan.
-pub const POSE_WORDS: usize = 16;
+pub use radarloc_golden::POSE_WORDS;
 
 /// Why no vectors were written.
 #[derive(Debug, thiserror::Error)]
@@ -246,18 +211,13 @@ pub fn make(blob: &[u8], scans: &[RadarScan]) -> Result<Golden, GoldenError> {
 impl Golden {
     /// The bytes of `scans.bin`.
     pub fn scans_bin(&self) -> Vec<u8> {
-        let mut b = Vec::with_capacity(16 + self.rows.len());
-        b.extend_from_slice(&SCANS_MAGIC);
-        for v in [
-            VERSION,
+        let mut b = Vec::with_capacity(radarloc_golden::HEADER_BYTES + self.rows.len());
+        b.extend_from_slice(&radarloc_golden::scans_header(
             self.scans.len() as u16,
             self.geometry.azimuths,
             self.geometry.range_bins,
             self.stored_bins as u16,
-            0,
-        ] {
-            b.extend_from_slice(&v.to_le_bytes());
-        }
+        ));
         b.extend_from_slice(&self.rows);
         b
     }
@@ -266,11 +226,11 @@ impl Golden {
     pub fn golden_bin(&self) -> Vec<u8> {
         let ops = self.scans.first().map_or(0, |s| s.layers.len());
         let mut b = Vec::new();
-        b.extend_from_slice(&GOLDEN_MAGIC);
-        for v in [VERSION, self.scans.len() as u16, ops as u16, 0] {
-            b.extend_from_slice(&v.to_le_bytes());
-        }
-        b.extend_from_slice(&self.blob_crc.to_le_bytes());
+        b.extend_from_slice(&radarloc_golden::golden_header(
+            self.scans.len() as u16,
+            ops as u16,
+            self.blob_crc,
+        ));
         for s in &self.scans {
             for w in s.layers.iter().copied().chain(s.pose_bits()) {
                 b.extend_from_slice(&w.to_le_bytes());
