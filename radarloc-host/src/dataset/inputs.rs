@@ -7,9 +7,9 @@
 use std::path::{Path, PathBuf};
 
 use radarloc_core::model::ModelConfig;
-use radarloc_core::ScanGeometry;
 
-use crate::dataset::oxford::Sequence;
+use crate::dataset::oxford::{Sequence, RADAR};
+use crate::dataset::ScanSource;
 use crate::error::ModelError;
 use crate::frontend::model_input;
 use crate::pose::Target;
@@ -47,40 +47,54 @@ fn cache_path(dir: &Path, cfg: &ModelConfig) -> PathBuf {
     ))
 }
 
-/// Loads `dir`, converting every scan through the core's front end (or
-/// reading the cache written by an earlier run); `tick` after each scan.
+/// Loads the Oxford-layout sequence folder `dir` (see [`load_source`]).
 pub fn load_sequence(
     dir: &Path,
     cfg: &ModelConfig,
     tick: &dyn Fn(),
 ) -> Result<SequenceData, ModelError> {
-    let seq = Sequence::open(dir, ScanGeometry::CTS350X).map_err(|e| err(dir, e))?;
-    let stamps: Vec<i64> = seq.scan_timestamps().collect();
+    let seq = Sequence::open(dir, RADAR).map_err(|e| err(dir, e))?;
+    load_source(&seq, cfg, tick)
+}
+
+/// Loads `src`, converting every scan through the core's front end (or
+/// reading the cache an earlier run wrote in its cache folder); `tick`
+/// after each scan converted.
+pub fn load_source(
+    src: &dyn ScanSource,
+    cfg: &ModelConfig,
+    tick: &dyn Fn(),
+) -> Result<SequenceData, ModelError> {
+    let name = src.name();
+    let dir = Path::new(&name);
+    let stamps: Vec<i64> = (0..src.len()).filter_map(|i| src.timestamp(i)).collect();
     let targets = stamps
         .iter()
-        .map(|&ts| seq.pose_at(ts).map(|g| Target::from(&g)))
+        .map(|&ts| src.pose_at(ts).map(|g| Target::from(&g)))
         .collect::<Result<Vec<_>, _>>()
         .map_err(|e| err(dir, e))?;
     let pixels = cfg.input.pixels();
-    let cache = cache_path(dir, cfg);
-    let images = match std::fs::read(&cache) {
-        Ok(bytes) if bytes.len() == pixels * stamps.len() => {
+    let cache = src.cache_dir().map(|d| cache_path(d, cfg));
+    let images = match cache.as_ref().map(std::fs::read) {
+        Some(Ok(bytes)) if bytes.len() == pixels * stamps.len() => {
             bytes.chunks_exact(pixels).map(<[u8]>::to_vec).collect()
         }
         _ => {
             let mut images = Vec::with_capacity(stamps.len());
             for i in 0..stamps.len() {
-                let scan = seq.read_scan(i).map_err(|e| err(dir, e))?;
+                let scan = src.read_scan(i).map_err(|e| err(dir, e))?;
                 images.push(model_input(cfg, &scan).map_err(|e| err(dir, e))?);
                 tick();
             }
             // A cache that cannot be written only costs the next run time.
-            let _ = std::fs::write(&cache, images.concat());
+            if let Some(cache) = &cache {
+                let _ = std::fs::write(cache, images.concat());
+            }
             images
         }
     };
     Ok(SequenceData {
-        name: seq.name(),
+        name,
         images,
         targets,
         timestamps: stamps,

@@ -8,3 +8,61 @@
 
 pub mod inputs;
 pub mod oxford;
+
+use std::path::Path;
+
+use radarloc_core::ScanGeometry;
+
+use oxford::{GlobalPose, OxfordError, RadarScan, Sequence};
+
+/// Where a run of scans and their poses comes from: the seam between a
+/// dataset format and everything downstream (network inputs, evaluation,
+/// training data). The geometry comes from the source; nothing downstream
+/// assumes a sensor. [`oxford::Sequence`] is the first implementation; a
+/// new format implements this and its readers live beside `oxford/`.
+pub trait ScanSource {
+    /// The source's name (a dataset's sequence name).
+    fn name(&self) -> String;
+    /// The radar's geometry: every scan of the source has it.
+    fn geometry(&self) -> ScanGeometry;
+    /// Scans, in time order.
+    fn len(&self) -> usize;
+    /// Whether there is no scan.
+    fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+    /// Timestamp of scan `index` (UNIX µs).
+    fn timestamp(&self, index: usize) -> Option<i64>;
+    /// Reads scan `index`.
+    fn read_scan(&self, index: usize) -> Result<RadarScan, OxfordError>;
+    /// The ground-truth pose at `timestamp`.
+    fn pose_at(&self, timestamp: i64) -> Result<GlobalPose, OxfordError>;
+    /// Where derived data of this source may be cached (`None`: nowhere).
+    fn cache_dir(&self) -> Option<&Path> {
+        None
+    }
+}
+
+impl ScanSource for Sequence {
+    fn name(&self) -> String {
+        Sequence::name(self)
+    }
+    fn geometry(&self) -> ScanGeometry {
+        Sequence::geometry(self)
+    }
+    fn len(&self) -> usize {
+        Sequence::len(self)
+    }
+    fn timestamp(&self, index: usize) -> Option<i64> {
+        self.scan_timestamps().nth(index)
+    }
+    fn read_scan(&self, index: usize) -> Result<RadarScan, OxfordError> {
+        Sequence::read_scan(self, index)
+    }
+    fn pose_at(&self, timestamp: i64) -> Result<GlobalPose, OxfordError> {
+        Sequence::pose_at(self, timestamp)
+    }
+    fn cache_dir(&self) -> Option<&Path> {
+        Some(self.dir())
+    }
+}

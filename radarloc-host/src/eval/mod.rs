@@ -7,13 +7,13 @@ pub mod baseline;
 pub mod plots;
 
 use radarloc_core::model::ModelConfig;
-use radarloc_core::ScanGeometry;
 
-use crate::dataset::oxford::{RadarScan, Sequence};
+use crate::dataset::oxford::RadarScan;
+use crate::dataset::ScanSource;
 use crate::eval::baseline::NearestNeighbour;
 use crate::frontend::model_input;
 use crate::localize::Localizer;
-use crate::pose::{exp_quaternion, rotation_error_deg, Target};
+use crate::pose::{denormalize, exp_quaternion, rotation_error_deg, Target};
 use crate::reference::float::FloatModel;
 
 /// One scan's ground truth and estimate.
@@ -162,17 +162,18 @@ pub fn eval_sequence(
     float: Option<&FloatModel>,
     mut int8: Option<&mut Localizer<'_>>,
     nn: Option<Baseline<'_>>,
-    seq: &Sequence,
+    seq: &dyn ScanSource,
     tick: &dyn Fn(),
 ) -> Result<SequenceResults, Box<dyn std::error::Error>> {
     let normalization = float.map(|m| m.weights().normalization());
     let (mut fs, mut qs, mut ns) = (Vec::new(), Vec::new(), Vec::new());
-    for (i, ts) in seq.scan_timestamps().enumerate() {
+    for i in 0..seq.len() {
+        let ts = seq.timestamp(i).ok_or("scan index past the source")?;
         let scan: RadarScan = seq.read_scan(i)?;
         let truth = Target::from(&seq.pose_at(ts)?);
         if let (Some(model), Some((mean, std))) = (float, normalization) {
             let o = model.forward(&model_input(model.config(), &scan)?)?;
-            let p = core::array::from_fn(|k| f64::from(o.p_norm[k] * std[k] + mean[k]));
+            let p = denormalize(o.p_norm, mean, std).map(f64::from);
             fs.push(ScanResult::new(
                 truth,
                 p,
@@ -271,9 +272,4 @@ pub fn table(rows: &[Row]) -> String {
         t.push('\n');
     }
     t
-}
-
-/// Opens a sequence of the CTS350-X.
-pub fn open(dir: &std::path::Path) -> Result<Sequence, crate::dataset::oxford::OxfordError> {
-    Sequence::open(dir, ScanGeometry::CTS350X)
 }

@@ -99,6 +99,11 @@ impl Sequence {
         })
     }
 
+    /// The radar geometry its scans are read with.
+    pub fn geometry(&self) -> ScanGeometry {
+        self.geometry
+    }
+
     /// The folder.
     pub fn dir(&self) -> &Path {
         &self.dir
