@@ -361,7 +361,7 @@ impl<'g, 'b, 'a> Interpreter<'g, 'b, 'a> {
         let out_dims = self.dims(op.output)?;
         let in_dims = if a.is_some() { self.dims(a)? } else { out_dims };
         let ins = [self.range(a)?, self.range(b)?];
-        let first = t.quant.get(0).unwrap_or((0, 0));
+        let per_tensor = k::PerTensorQuant::from(t.quant.get(0).unwrap_or((0, 0)));
         if let (OpKind::Quantize, Source::InPlace) = (op.kind, source) {
             let input = self.arena.get_mut(out_range).ok_or(Error::InvalidGraph)?;
             for v in input.iter_mut() {
@@ -405,10 +405,14 @@ impl<'g, 'b, 'a> Interpreter<'g, 'b, 'a> {
             OpKind::AvgPool { k: kk, stride } => {
                 k::avgpool_s8(x, in_dims, Window::from_op(kk, stride, 0), out, out_dims)
             }
-            OpKind::Upsample2x => k::upsample2x_s8(x, in_dims, -za, first, zo, out, out_dims),
-            OpKind::Mean { groups } => k::mean_s8(x, usize::from(groups), -za, first, zo, out),
+            OpKind::Upsample2x => {
+                k::upsample2x_s8(x, in_dims, offsets(false), per_tensor, out, out_dims)
+            }
+            OpKind::Mean { groups } => {
+                k::mean_s8(x, usize::from(groups), offsets(false), per_tensor, out)
+            }
             OpKind::Sigmoid => k::sigmoid_s8(x, t.table, out),
-            OpKind::Mul => k::elementwise_mul_s8(x, -za, y, -zb, first, zo, out),
+            OpKind::Mul => k::elementwise_mul_s8(x, y, -zb, offsets(false), per_tensor, out),
             OpKind::Add { relu } => k::elementwise_add_s8(x, y, -zb, offsets(relu), t.quant, out),
             OpKind::GlobalAvgPool => k::global_avgpool_s8(x, in_dims, out),
             OpKind::FullyConnected { relu } => {

@@ -198,6 +198,31 @@ impl<'a> LeF32s<'a> {
     }
 }
 
+/// One Q31 multiplier and shift (CMSIS-NN's
+/// `cmsis_nn_per_tensor_quant_params`): the requantization of ops whose
+/// every output shares one scale ratio.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct PerTensorQuant {
+    /// Q31 multiplier.
+    pub multiplier: i32,
+    /// Shift (positive = left).
+    pub shift: i32,
+}
+
+impl PerTensorQuant {
+    /// (multiplier, shift).
+    #[inline(always)]
+    pub const fn pair(self) -> (i32, i32) {
+        (self.multiplier, self.shift)
+    }
+}
+
+impl From<(i32, i32)> for PerTensorQuant {
+    fn from((multiplier, shift): (i32, i32)) -> Self {
+        Self { multiplier, shift }
+    }
+}
+
 /// Per-channel (or per-stage) Q31 multipliers and shifts.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct PerChannelQuant<'a> {

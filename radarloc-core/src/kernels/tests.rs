@@ -240,9 +240,11 @@ proptest! {
         let (m0, s0) = q.get(0).unwrap();
         let lo = if relu { zo } else { -128 };
         let params = OffsetParams::new(za, zo, relu);
+        let plain = OffsetParams::new(za, zo, false);
+        let first = PerTensorQuant::from((m0, s0));
 
         let mut y = vec![0i8; n];
-        elementwise_mul_s8(&a, -za, &b, -zb, (m0, s0), zo, &mut y).unwrap();
+        elementwise_mul_s8(&a, &b, -zb, plain, first, &mut y).unwrap();
         for i in 0..n {
             prop_assert_eq!(y[i], requant_ref((a[i] as i32 - za) * (b[i] as i32 - zb), m0, s0, zo, -128));
         }
@@ -268,7 +270,7 @@ proptest! {
         }
         // Mean of c groups of h·w.
         let mut mean = vec![0i8; h * w];
-        mean_s8(&a, c, -za, (m0, s0), zo, &mut mean).unwrap();
+        mean_s8(&a, c, plain, first, &mut mean).unwrap();
         for i in 0..h * w {
             let acc: i32 = (0..c).map(|g| a[g * h * w + i] as i32 - za).sum();
             prop_assert_eq!(mean[i], requant_ref(acc, m0, s0, zo, -128));
@@ -276,7 +278,7 @@ proptest! {
         // Upsample onto (2h or 2h−1) × (2w or 2w−1).
         for (uh, uw) in [(2 * h, 2 * w), (2 * h - 1, (2 * w).saturating_sub(1).max(1))] {
             let mut up = vec![0i8; c * uh * uw];
-            upsample2x_s8(&a, Dims::new(c, h, w), -za, (m0, s0), zo, &mut up, Dims::new(c, uh, uw)).unwrap();
+            upsample2x_s8(&a, Dims::new(c, h, w), plain, first, &mut up, Dims::new(c, uh, uw)).unwrap();
             for ch in 0..c {
                 for oy in 0..uh {
                     for ox in 0..uw {
@@ -374,7 +376,13 @@ fn kernels_reject_mismatched_operands() {
         Err(crate::Error::OperandShape)
     );
     assert_eq!(
-        mean_s8(&x, 5, 0, (0, 0), 0, &mut y[..2]),
+        mean_s8(
+            &x,
+            5,
+            OffsetParams::new(0, 0, false),
+            PerTensorQuant::default(),
+            &mut y[..2]
+        ),
         Err(crate::Error::OperandShape)
     );
 }
