@@ -8,9 +8,9 @@ mod error;
 #[path = "src/geometry.rs"]
 mod geometry;
 #[allow(dead_code)]
-#[path = "src/polar/lut.rs"]
+#[path = "src/polar/lut/mod.rs"]
 mod lut;
-// `lut.rs` refers to `super::sdk`.
+// `lut/` refers to `super::sdk`.
 #[allow(dead_code)]
 #[path = "src/polar/sdk.rs"]
 mod sdk;
@@ -34,7 +34,8 @@ fn main() {
         "build.rs",
         "src/error.rs",
         "src/geometry.rs",
-        "src/polar/lut.rs",
+        "src/polar/lut/mod.rs",
+        "src/polar/lut/generate.rs",
         "src/polar/sdk.rs",
     ] {
         println!("cargo:rerun-if-changed={f}");
