@@ -116,6 +116,34 @@ radarloc_status radarloc_micro_init(radarloc_context *ctx,
                                     uint8_t *work,
                                     size_t work_len);
 
+// The arena and work-buffer bytes [`radarloc_init`] needs for `blob`
+// (validated completely, as `radarloc_init` will): written to
+// `*arena_bytes` and `*work_bytes` on `RADARLOC_OK`, untouched otherwise.
+//
+// # Safety
+// `blob` points to `blob_len` readable bytes; `arena_bytes` and
+// `work_bytes` to writable `size_t`s.
+radarloc_status radarloc_required_sizes(const uint8_t *blob,
+                                        size_t blob_len,
+                                        size_t *arena_bytes,
+                                        size_t *work_bytes);
+
+// Initialises `ctx` as a localizer of whichever network compiled into the
+// library the blob is for (MICRO or PAPER; `radarloc_required_sizes` says
+// the arena and work bytes it needs). The blob is validated completely
+// before the buffers' sizes are checked; otherwise as
+// [`radarloc_micro_init`].
+//
+// # Safety
+// As for [`radarloc_micro_init`].
+radarloc_status radarloc_init(radarloc_context *ctx,
+                              const uint8_t *blob,
+                              size_t blob_len,
+                              int8_t *arena,
+                              size_t arena_len,
+                              uint8_t *work,
+                              size_t work_len);
+
 // Pushes the next raw azimuth row (`RADARLOC_ROW_BYTES` bytes). Returns
 // `RADARLOC_POSE_READY` when the row completed a turn (the pose is then
 // computed: conversion is streamed, inference runs in this call).

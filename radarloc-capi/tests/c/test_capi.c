@@ -53,6 +53,36 @@ static radarloc_status init(const uint8_t *blob, size_t len) {
   return radarloc_micro_init(&ctx, blob, len, arena, sizeof arena, work, sizeof work);
 }
 
+/* Pushes scan `sc` of scans.bin row by row into `c` (rows cut after the
+ * stored bins, zero-padded like a DMA buffer) and checks the pose bits
+ * against golden.bin. */
+static void run_scan(radarloc_context *c, const uint8_t *scans, const uint8_t *golden, uint32_t sc) {
+  uint32_t azimuths = u16_at(scans, 8), stored = u16_at(scans, 12), ops = u16_at(golden, 8);
+  size_t cut = 11 + stored;
+  radarloc_pose pose;
+  radarloc_status s;
+  for (uint32_t k = 0; k < azimuths; k++) {
+    memset(row, 0, sizeof row);
+    memcpy(row, scans + 16 + ((size_t)sc * azimuths + k) * cut, cut);
+    s = radarloc_push_row(c, row, sizeof row);
+    radarloc_status want = k + 1 == azimuths ? RADARLOC_POSE_READY : RADARLOC_OK;
+    CHECK(s == want, "scan %u row %u: %s", sc, k, radarloc_status_name(s));
+  }
+  CHECK(radarloc_get_pose(c, &pose) == RADARLOC_OK, "pose");
+  const float *values[4] = {pose.p_norm, pose.log_q, pose.translation, pose.rotation};
+  const int lens[4] = {3, 3, 3, 4};
+  size_t w = 16 + (size_t)sc * 4 * (ops + 16) + 4 * (size_t)ops;
+  for (int g = 0; g < 4; g++) {
+    for (int i = 0; i < lens[g]; i++, w += 4) {
+      CHECK(bits(values[g][i]) == u32_at(golden, w), "scan %u: pose word %d: %08x, host %08x", sc, (int)((w - 16) / 4 % (ops + 16) - ops),
+            bits(values[g][i]), u32_at(golden, w));
+    }
+  }
+  CHECK(pose.nominal_turn, "scan %u: turn not nominal", sc);
+  printf("scan %u: pose bit-identical to the host (p = %.3f %.3f %.3f)\n", sc, pose.translation[0],
+         pose.translation[1], pose.translation[2]);
+}
+
 int main(int argc, char **argv) {
   CHECK(argc == 3, "usage: %s BLOB GOLDEN_DIR", argv[0]);
   size_t blob_len, scans_len, golden_len;
@@ -99,30 +129,33 @@ int main(int argc, char **argv) {
   CHECK(scans_len == 16 + (size_t)count * azimuths * cut, "scans.bin length");
   CHECK(u16_at(golden, 6) == count && golden_len == 16 + (size_t)count * 4 * (ops + 16), "golden.bin length");
   for (uint32_t sc = 0; sc < count; sc++) {
-    for (uint32_t k = 0; k < azimuths; k++) {
-      memset(row, 0, sizeof row);
-      memcpy(row, scans + 16 + ((size_t)sc * azimuths + k) * cut, cut);
-      s = radarloc_push_row(&ctx, row, sizeof row);
-      radarloc_status want = k + 1 == azimuths ? RADARLOC_POSE_READY : RADARLOC_OK;
-      CHECK(s == want, "scan %u row %u: %s", sc, k, radarloc_status_name(s));
-    }
-    CHECK(radarloc_get_pose(&ctx, &pose) == RADARLOC_OK, "pose");
-    const float *values[4] = {pose.p_norm, pose.log_q, pose.translation, pose.rotation};
-    const int lens[4] = {3, 3, 3, 4};
-    size_t w = 16 + (size_t)sc * 4 * (ops + 16) + 4 * (size_t)ops;
-    for (int g = 0; g < 4; g++) {
-      for (int i = 0; i < lens[g]; i++, w += 4) {
-        CHECK(bits(values[g][i]) == u32_at(golden, w), "scan %u: pose word %d: %08x, host %08x", sc, (int)((w - 16) / 4 % (ops + 16) - ops),
-              bits(values[g][i]), u32_at(golden, w));
-      }
-    }
-    CHECK(pose.nominal_turn, "scan %u: turn not nominal", sc);
-    printf("scan %u: pose bit-identical to the host (p = %.3f %.3f %.3f)\n", sc, pose.translation[0],
-           pose.translation[1], pose.translation[2]);
+    run_scan(&ctx, scans, golden, sc);
   }
   CHECK(radarloc_reset(&ctx) == RADARLOC_OK, "reset");
   CHECK(radarloc_get_pose(&ctx, &pose) == RADARLOC_ERROR_NO_POSE, "after reset");
-  printf("PASS: C API, %u scans\n", count);
+
+  /* radarloc_init: any compiled network, sized by radarloc_required_sizes. */
+  size_t need_arena = 0, need_work = 0;
+  CHECK(radarloc_required_sizes(damaged, blob_len, &need_arena, &need_work) == RADARLOC_ERROR_BLOB_CORRUPT &&
+            need_arena == 0, "sizes of a damaged blob");
+  CHECK(radarloc_required_sizes(blob, blob_len, NULL, &need_work) == RADARLOC_ERROR_NULL, "NULL size");
+  CHECK(radarloc_required_sizes(blob, blob_len, &need_arena, &need_work) == RADARLOC_OK, "sizes");
+  CHECK(need_arena == RADARLOC_MICRO_ARENA_BYTES && need_work == RADARLOC_MICRO_WORK_BYTES, "MICRO sizes %zu %zu",
+        need_arena, need_work);
+  static radarloc_context ctx2;
+  int8_t *arena2 = malloc(need_arena);
+  uint8_t *work2 = malloc(need_work);
+  CHECK(arena2 != NULL && work2 != NULL, "malloc");
+  CHECK(radarloc_init(&ctx2, blob, blob_len, arena2, need_arena - 1, work2, need_work) ==
+            RADARLOC_ERROR_BUFFER_TOO_SMALL, "radarloc_init small arena");
+  CHECK(radarloc_init(&ctx2, damaged, blob_len, arena2, need_arena, work2, need_work) == RADARLOC_ERROR_BLOB_CORRUPT,
+        "radarloc_init damaged");
+  s = radarloc_init(&ctx2, blob, blob_len, arena2, need_arena, work2, need_work);
+  CHECK(s == RADARLOC_OK, "radarloc_init: %s", radarloc_status_name(s));
+  run_scan(&ctx2, scans, golden, count - 1);
+  free(arena2);
+  free(work2);
+  printf("PASS: C API, %u scans (radarloc_micro_init), 1 scan (radarloc_init)\n", count);
   free(damaged);
   free(blob);
   free(scans);

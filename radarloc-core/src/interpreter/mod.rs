@@ -25,8 +25,8 @@
 //! `_with` variant taking a per-layer hook: conformance tests checksum or
 //! copy every op's output through it, with no second code path.
 
-mod arena;
 mod model;
+mod operands;
 
 pub use model::{Model, SHIFT_RANGE};
 
@@ -58,6 +58,8 @@ pub struct CompiledPreset {
     pub graph: GraphView<'static>,
     /// Its arena plan.
     pub plan: PlanView<'static>,
+    /// The built-in front-end table of its input grid (CTS350-X geometry).
+    pub lut: &'static PolarLut<'static>,
 }
 
 static MICRO_GRAPH_STATIC: MicroGraph = MICRO_GRAPH;
@@ -70,6 +72,7 @@ pub static MICRO_PRESET: CompiledPreset = CompiledPreset {
     config: &MICRO,
     graph: MICRO_GRAPH_STATIC.view(),
     plan: MICRO_PLAN_STATIC.view(),
+    lut: &crate::polar::builtin::GRID_64_1_5,
 };
 
 /// PAPER ([`crate::model::PAPER`]), compiled in.
@@ -77,6 +80,7 @@ pub static PAPER_PRESET: CompiledPreset = CompiledPreset {
     config: &PAPER,
     graph: PAPER_GRAPH_STATIC.view(),
     plan: PAPER_PLAN_STATIC.view(),
+    lut: &crate::polar::builtin::GRID_224_0_5,
 };
 
 /// Every compiled preset, the table [`Model::open`] searches by fingerprint.
@@ -101,16 +105,23 @@ impl<'b> Model<'static, 'b> {
     /// Validates a blob of whichever compiled preset its header names
     /// ([`Error::ConfigMismatch`] against MICRO if none).
     pub fn open(blob: &'b [u8]) -> Result<Self, Error> {
+        Self::open_with_preset(blob).map(|(model, _)| model)
+    }
+
+    /// [`Self::open`], with the preset found.
+    pub fn open_with_preset(blob: &'b [u8]) -> Result<(Self, &'static CompiledPreset), Error> {
         let parsed = Blob::parse(blob)?;
         let found = parsed.header.config_fingerprint;
         let preset = COMPILED_PRESETS
             .iter()
+            .copied()
             .find(|p| p.config.fingerprint() == found)
             .ok_or(Error::ConfigMismatch {
                 found,
                 expected: MICRO.fingerprint(),
             })?;
-        Model::from_blob(preset.config, preset.graph, preset.plan, parsed)
+        let model = Model::from_blob(preset.config, preset.graph, preset.plan, parsed)?;
+        Ok((model, preset))
     }
 }
 
@@ -369,7 +380,7 @@ impl<'g, 'b, 'a> Interpreter<'g, 'b, 'a> {
             }
             return Ok(());
         }
-        let (out, [x, y]) = arena::split(self.arena, out_range, ins)?;
+        let (out, [x, y]) = operands::split(self.arena, out_range, ins)?;
         let offsets = |relu| k::OffsetParams::new(za, zo, relu);
         match op.kind {
             OpKind::Quantize => match source {
