@@ -4,9 +4,14 @@
 # traversals (docs/eval: table with the nearest-neighbour baseline, CDFs,
 # trajectories) that README quotes.
 #
-#   bash scripts/ship-micro.sh WEIGHTS DATASET
+#   bash scripts/ship-micro.sh WEIGHTS DATASET [INPUTS]
 #
 # DATASET is `radarloc simulate --out DATASET --validation 1 --extra-train 5`.
+# INPUTS (optional) is the run's `export-inputs` folder: the raw-pixel
+# nearest-neighbour baseline's database is then every training traversal
+# found there (the ten of DATASET and the ten more of train-torch.sh's
+# gp16x arm), the images the model trained on; without it, the ten of
+# DATASET.
 # The calibration set (the first training traversal, or every third scan
 # of three of them) and percentile are chosen on the validation traversal (never a test
 # one): those whose int8 mean translation error there is lowest.
@@ -16,7 +21,17 @@ weights=$1
 data=$2
 train_seqs=(2019-01-10-13-30-44 2019-01-11-13-46-45 2019-01-12-14-02-46 2019-01-13-14-18-47 2019-01-14-14-34-48
             2019-01-21-16-26-55 2019-01-22-16-42-56 2019-01-23-16-58-57 2019-01-24-08-14-58 2019-01-25-08-30-59)
+extra_seqs=(2019-01-26-08-47-00 2019-01-27-09-03-01 2019-01-28-09-19-02 2019-01-29-09-35-03 2019-01-30-09-51-04
+            2019-01-31-10-07-05 2019-02-01-10-23-06 2019-02-02-10-39-07 2019-02-03-10-55-08 2019-02-04-11-11-09)
 val_seq=2019-01-20-16-10-54
+inputs=${3:-}
+baseline=(--baseline-db "${train_seqs[@]}")
+if [ -n "$inputs" ]; then
+  baseline=(--baseline-inputs "$inputs" --baseline-db "${train_seqs[@]}")
+  for s in "${extra_seqs[@]}"; do
+    if [ -f "$inputs/$s.safetensors" ]; then baseline+=("$s"); fi
+  done
+fi
 test_seqs=(2019-01-15-14-50-49 2019-01-16-15-06-50 2019-01-17-15-22-51 2019-01-18-15-38-52 2019-01-19-15-54-53)
 
 cargo build --release -p radarloc-host --bin radarloc
@@ -64,6 +79,6 @@ mkdir -p docs/eval
 $R eval --model fixtures/models/micro.rlm --weights fixtures/models/micro.safetensors \
   --data "$data" --seqs "$val_seq" --every 5 | tee docs/eval/validation-table.md
 $R eval --model fixtures/models/micro.rlm --weights fixtures/models/micro.safetensors \
-  --data "$data" --seqs "${test_seqs[@]}" --every 5 --baseline-db "${train_seqs[@]}" \
+  --data "$data" --seqs "${test_seqs[@]}" --every 5 "${baseline[@]}" \
   --out docs/eval | tee docs/eval/table.md
 echo "calibration on $(label "$best_set"), percentile $best (chosen on $val_seq)" >> docs/eval/table.md

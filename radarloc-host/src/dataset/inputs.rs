@@ -202,3 +202,97 @@ pub fn read_exported_images(path: &Path) -> Result<Vec<Vec<u8>>, ModelError> {
         ))),
     }
 }
+
+/// Reads back a whole file that [`export`] wrote (images, targets and
+/// timestamps; named after the file): the same [`SequenceData`] the
+/// sequence folder gives, without its raw scans.
+pub fn read_exported(path: &Path) -> Result<SequenceData, ModelError> {
+    let images = read_exported_images(path)?;
+    let bytes = std::fs::read(path).map_err(|source| ModelError::Io {
+        path: path.display().to_string(),
+        source,
+    })?;
+    let bad = |m: String| ModelError::Safetensors {
+        path: path.display().to_string(),
+        message: m,
+    };
+    let st = safetensors::SafeTensors::deserialize(&bytes).map_err(|e| bad(e.to_string()))?;
+    let n = images.len();
+    let column = |name: &str, dtype: safetensors::Dtype, width: usize| {
+        let view = st.tensor(name).map_err(|e| bad(e.to_string()))?;
+        let expected: &[usize] = if width == 1 { &[n] } else { &[n, width] };
+        if view.dtype() != dtype || view.shape() != expected {
+            return Err(bad(format!(
+                "{name:?} is {:?} {:?}, expected {dtype:?} {expected:?}",
+                view.dtype(),
+                view.shape()
+            )));
+        }
+        Ok(view
+            .data()
+            .chunks_exact(8)
+            .map(|c| <[u8; 8]>::try_from(c).unwrap_or_default())
+            .collect::<Vec<[u8; 8]>>())
+    };
+    let f64s = |name| -> Result<Vec<f64>, ModelError> {
+        Ok(column(name, safetensors::Dtype::F64, 3)?
+            .into_iter()
+            .map(f64::from_le_bytes)
+            .collect())
+    };
+    let (position, log_q) = (f64s(export_names::POSITION)?, f64s(export_names::LOG_Q)?);
+    let timestamps = column(export_names::TIMESTAMPS, safetensors::Dtype::I64, 1)?
+        .into_iter()
+        .map(i64::from_le_bytes)
+        .collect();
+    let targets = position
+        .chunks_exact(3)
+        .zip(log_q.chunks_exact(3))
+        .map(|(p, q)| Target {
+            p: [p[0], p[1], p[2]],
+            log_q: [q[0], q[1], q[2]],
+        })
+        .collect();
+    Ok(SequenceData {
+        name: path
+            .file_stem()
+            .map_or_else(String::new, |s| s.to_string_lossy().into_owned()),
+        images,
+        targets,
+        timestamps,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn read_exported_gives_back_what_export_wrote() {
+        let cfg = radarloc_core::model::MICRO;
+        let n = 3;
+        let data = SequenceData {
+            name: "2019-01-10-13-30-44".into(),
+            images: (0..n).map(|i| vec![i as u8; cfg.input.pixels()]).collect(),
+            targets: (0..n)
+                .map(|i| Target {
+                    p: [5.7e6 + i as f64, 6.2e5 - 0.5 * i as f64, 1.25],
+                    log_q: [0.01, -0.02, 0.5 + i as f64],
+                })
+                .collect(),
+            timestamps: (0..n as i64)
+                .map(|i| 1_547_127_044_000_000 + 250_000 * i)
+                .collect(),
+        };
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("2019-01-10-13-30-44.safetensors");
+        export(&data, &cfg, &path).unwrap();
+        let back = read_exported(&path).unwrap();
+        assert_eq!(back.name, data.name);
+        assert_eq!(back.images, data.images);
+        assert_eq!(back.targets, data.targets);
+        assert_eq!(back.timestamps, data.timestamps);
+        std::fs::write(&path, b"not safetensors").unwrap();
+        assert!(read_exported(&path).is_err());
+    }
+}

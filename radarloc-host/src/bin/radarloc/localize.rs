@@ -146,6 +146,11 @@ pub struct Eval {
     /// (training) sequences under --data as its database.
     #[arg(long, num_args = 1..)]
     baseline_db: Vec<String>,
+    /// Read the baseline database from `export-inputs` files in this
+    /// folder (`<SEQ>.safetensors`, the images training saw) instead of
+    /// the sequence folders.
+    #[arg(long, requires = "baseline_db")]
+    baseline_inputs: Option<PathBuf>,
 }
 
 impl Eval {
@@ -171,7 +176,12 @@ impl Eval {
             let db = self
                 .baseline_db
                 .iter()
-                .map(|s| load_inputs(&self.data.join(s), &cfg, format!("database {s}")))
+                .map(|s| match &self.baseline_inputs {
+                    Some(dir) => Ok(radarloc_host::dataset::inputs::read_exported(
+                        &dir.join(format!("{s}.safetensors")),
+                    )?),
+                    None => load_inputs(&self.data.join(s), &cfg, format!("database {s}")),
+                })
                 .collect::<AnyResult<Vec<_>>>()?;
             Some(radarloc_host::eval::baseline::NearestNeighbour::new(&db))
         };
