@@ -3,6 +3,7 @@
 //! - [`ptq`]: calibration and post-training quantization to a [`ptq::QuantModel`].
 //! - [`blob`]: the `.rlm` writer and reader.
 //! - [`inspect`]: the per-layer cost table.
+//! - [`quant_error`]: where int8 loses accuracy, layer by layer.
 //! - [`graph_desc`]: the lowered graph as JSON, for other training frameworks.
 //! - [`golden`]: golden vectors (scans, layer checksums, pose bits) for
 //!   on-target conformance.
@@ -12,3 +13,4 @@ pub mod golden;
 pub mod graph_desc;
 pub mod inspect;
 pub mod ptq;
+pub mod quant_error;

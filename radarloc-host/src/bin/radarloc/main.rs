@@ -4,7 +4,7 @@
 //! `clap::Args` struct with a `run`; the work is in the library.
 //!
 //! - [`frontend`]: `convert`, `compare-reference`, `lut`, `montage`, `scan-stats`
-//! - [`model`]: `inspect`, `init`, `pack`, `run-reference`, `forward-float`, `golden`
+//! - [`model`]: `inspect`, `init`, `pack`, `run-reference`, `quant-error`, `forward-float`, `golden`
 //! - [`localize`]: `localize`, `eval`
 //! - [`data`]: `simulate`, `export-inputs`
 //! - `train` (feature `train`): `train`
@@ -55,6 +55,10 @@ enum Command {
     Pack(model::Pack),
     /// Run a blob through the integer reference, dumping every layer.
     RunReference(model::RunReference),
+    /// Per-layer int8 error against the float model (dequantized int8
+    /// output vs float output, SQNR), on scans: where quantization loses
+    /// accuracy.
+    QuantError(model::QuantError),
     /// Run the f32 reference on exported inputs (`export-inputs`); writes the
     /// raw outputs `p_norm`, `log_q` (f32 [N, 3]) as safetensors.
     ForwardFloat(model::ForwardFloat),
@@ -93,6 +97,7 @@ fn main() -> ExitCode {
         Command::Pack(c) => c.run(),
         Command::RunReference(c) => c.run(),
         Command::ForwardFloat(c) => c.run(),
+        Command::QuantError(c) => c.run(),
         Command::Localize(c) => c.run(),
         Command::Golden(c) => c.run(),
         Command::Simulate(c) => c.run(),

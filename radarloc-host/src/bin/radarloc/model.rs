@@ -298,3 +298,45 @@ impl Golden {
         Ok(())
     }
 }
+
+#[derive(clap::Args, Debug)]
+pub struct QuantError {
+    /// Float weights (.safetensors).
+    #[arg(long)]
+    weights: PathBuf,
+    /// The packed int8 model of those weights (.rlm).
+    #[arg(long)]
+    model: PathBuf,
+    /// Scan PNGs or sequence folders.
+    #[arg(long, required = true, num_args = 1..)]
+    scans: Vec<PathBuf>,
+    /// Use every k-th scan only.
+    #[arg(long, default_value_t = 1)]
+    every: usize,
+}
+
+impl QuantError {
+    pub fn run(self) -> AnyResult<()> {
+        let float = float_model(&self.weights, None)?;
+        let int = IntModel::new(read_blob(&read(&self.model)?)?);
+        if int.model().cfg != *float.config() {
+            return Err("the weights and the blob are different presets".into());
+        }
+        let cfg = *float.config();
+        let paths: Vec<PathBuf> = scan_paths(&self.scans)?
+            .into_iter()
+            .step_by(self.every.max(1))
+            .collect();
+        let bar = progress(paths.len());
+        let mut images = Vec::with_capacity(paths.len());
+        for path in &paths {
+            images.push(model_input(&cfg, &RadarScan::read_png(path, RADAR)?)?);
+            bar.inc(1);
+        }
+        bar.finish_and_clear();
+        let errors = radarloc_host::tools::quant_error::layer_errors(&float, &int, &images)?;
+        outln!("{} images", images.len())?;
+        out!("{}", radarloc_host::tools::quant_error::render(&errors))?;
+        Ok(())
+    }
+}
