@@ -7,7 +7,7 @@ use std::time::{Duration, Instant};
 
 use radarloc_core::blob::Blob;
 use radarloc_core::interpreter::{Interpreter, Model, COMPILED_PRESETS};
-use radarloc_core::model::{Stage, MICRO, PRESETS};
+use radarloc_core::model::{ModelConfig, Stage, MICRO, PRESETS};
 use radarloc_core::polar::{PolarLut, TurnReport};
 use radarloc_core::Pose;
 
@@ -101,12 +101,18 @@ impl<'b> Localizer<'b> {
         })
     }
 
-    /// Name of the configuration.
-    pub fn name(&self) -> &'static str {
+    /// The configuration (a preset: the blob was validated against it).
+    pub fn config(&self) -> &'static ModelConfig {
+        let found = self.model.blob().header.config_fingerprint;
         PRESETS
             .iter()
-            .find(|c| c.fingerprint() == self.model.blob().header.config_fingerprint)
-            .map_or("?", |c| c.name)
+            .find(|c| c.fingerprint() == found)
+            .unwrap_or(&MICRO)
+    }
+
+    /// Name of the configuration.
+    pub fn name(&self) -> &'static str {
+        self.config().name
     }
 
     /// Localizes one scan.

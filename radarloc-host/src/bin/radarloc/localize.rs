@@ -8,7 +8,6 @@ use radarloc_host::dataset::oxford::{RadarScan, Sequence, RADAR};
 use radarloc_host::eval::{eval_sequence, rows, table, ScanResult, SequenceResults};
 use radarloc_host::localize::StageTimes;
 use radarloc_host::pose::Target;
-use radarloc_host::tools::blob::read_blob;
 use radarloc_host::tools::inspect::inspect;
 
 use crate::common::{
@@ -165,9 +164,10 @@ impl Eval {
             .as_deref()
             .map(|w| crate::model::float_model(w, None))
             .transpose()?;
-        let cfg = match (&float, &blob) {
+        // Each file is parsed once: the blob by the localizer.
+        let cfg = match (&float, &int8) {
             (Some(f), _) => *f.config(),
-            (None, Some(b)) => read_blob(b)?.cfg,
+            (None, Some(l)) => *l.config(),
             (None, None) => return Err("give --model M.rlm and/or --weights W.safetensors".into()),
         };
         let nn = if self.baseline_db.is_empty() {
