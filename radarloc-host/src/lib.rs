@@ -2,8 +2,10 @@
 //!
 //! The modules follow the data flow of DESIGN §2:
 //!
-//! - [`dataset`]: scans and poses in (the Oxford layout; the network
-//!   inputs cache).
+//! - [`dataset`]: scans and poses in (the Oxford layout, the `ScanSource`
+//!   seam).
+//! - [`inputs`]: a source's network inputs (the core's front end) and pose
+//!   targets, cached, and their safetensors export for other trainers.
 //! - [`frontend`]: polar→Cartesian conversion through the no_std core.
 //! - [`weights`]: the float weights file (safetensors, documented tensor
 //!   names) and seeded initialisation.
@@ -17,6 +19,7 @@
 //! - [`pose`]: pose targets (normalized translation, log q) and error measures.
 //! - [`sim`]: the FMCW radar world simulator (Oxford-layout output).
 //! - `train` (feature `train`): the network in burn, the loss, the training loop.
+//! - [`quantized`]: a quantized network as data (what a blob holds).
 //! - [`graph`], [`error`]: the host's lowered graph and the model tools' error.
 #![warn(missing_docs)]
 
@@ -25,8 +28,10 @@ pub mod error;
 pub mod eval;
 pub mod frontend;
 pub mod graph;
+pub mod inputs;
 pub mod localize;
 pub mod pose;
+pub mod quantized;
 pub mod reference;
 pub mod sim;
 pub mod tools;

@@ -3,10 +3,10 @@
 //! - [`oxford`]: the Oxford Radar RobotCar Dataset's layout (scan PNGs,
 //!   timestamps, INS/GPS/odometry CSVs, sequence folders); the simulator
 //!   writes the same layout.
-//! - [`inputs`]: a sequence's network inputs (the core's front end) and
-//!   pose targets, cached, and their safetensors export for other trainers.
+//!
+//! Nothing here depends on the rest of the crate: the network's inputs of
+//! a source are [`crate::inputs`], downstream of the front end.
 
-pub mod inputs;
 pub mod oxford;
 
 use std::path::Path;

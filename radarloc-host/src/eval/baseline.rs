@@ -6,7 +6,7 @@
 //! the mapped route (one image per scan of every mapped traversal), where
 //! RadarLoc's flash and MACs do not.
 
-use crate::dataset::inputs::SequenceData;
+use crate::inputs::SequenceData;
 use crate::pose::Target;
 
 /// A database of images and their poses.

@@ -9,11 +9,11 @@ use radarloc_core::model::graph::{Branch, BufferKind, Op, OpKind, View};
 
 use crate::error::ModelError;
 use crate::graph::{host_graph, HostGraph};
+use crate::quantized::{QuantModel, QuantOp};
 use crate::reference::float::{
     input_planes, upsample2x, view_data, zeroed_buffers, ConvGeometry, RawOutput,
 };
 use crate::reference::tflite::{multiply_by_quantized_multiplier as mbqm, rounded_mean};
-use crate::tools::ptq::{QuantModel, QuantOp};
 
 /// What one op produced.
 #[derive(Clone, Debug, PartialEq)]

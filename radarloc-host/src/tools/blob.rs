@@ -12,7 +12,7 @@ use radarloc_core::blob::{writer, Blob};
 use radarloc_core::model::{ModelConfig, PRESETS};
 
 use crate::error::ModelError;
-use crate::tools::ptq::{QuantModel, QuantOp};
+use crate::quantized::{QuantModel, QuantOp};
 
 fn align(n: usize) -> usize {
     n.div_ceil(PAYLOAD_ALIGN) * PAYLOAD_ALIGN

@@ -14,11 +14,11 @@
 
 use radarloc_core::blob::BufferRecord;
 use radarloc_core::model::graph::{BufferKind, OpKind};
-use radarloc_core::model::ModelConfig;
 use radarloc_core::ScanGeometry;
 
 use crate::error::ModelError;
 use crate::graph::HostGraph;
+pub use crate::quantized::{QuantModel, QuantOp};
 use crate::reference::float::FloatModel;
 use crate::reference::tflite::quantize_multiplier;
 
@@ -71,25 +71,6 @@ pub const SIGMOID_QUANT: BufferRecord = BufferRecord {
 /// Bias magnitudes are kept below this (so accumulators cannot overflow).
 const BIAS_LIMIT: f64 = (1u32 << 24) as f64;
 
-/// The int8 tensors of one op.
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct QuantOp {
-    /// int8 weights.
-    pub weights: Vec<i8>,
-    /// Weight dimensions (unused trailing ones 1).
-    pub weight_dims: [u16; 4],
-    /// int32 bias.
-    pub bias: Vec<i32>,
-    /// Q31 multipliers.
-    pub multiplier: Vec<i32>,
-    /// Shifts.
-    pub shift: Vec<i32>,
-    /// Sigmoid table (`table[q + 128]`).
-    pub table: Vec<i8>,
-    /// Dequantization scales of a last layer.
-    pub dequant: Vec<f32>,
-}
-
 impl QuantOp {
     /// The one requantization multiplier and shift of `real`.
     fn set_multiplier(&mut self, real: f64) {
@@ -97,23 +78,6 @@ impl QuantOp {
         self.multiplier = vec![m];
         self.shift = vec![s];
     }
-}
-
-/// A quantized network: what a blob holds.
-#[derive(Clone, Debug, PartialEq)]
-pub struct QuantModel {
-    /// The configuration.
-    pub cfg: ModelConfig,
-    /// Radar geometry.
-    pub scan: ScanGeometry,
-    /// Quantization per graph buffer.
-    pub buffers: Vec<BufferRecord>,
-    /// Tensors per graph op.
-    pub ops: Vec<QuantOp>,
-    /// Translation normalization mean.
-    pub translation_mean: [f32; 3],
-    /// Translation normalization std.
-    pub translation_std: [f32; 3],
 }
 
 /// The calibrated range of one quantization group.

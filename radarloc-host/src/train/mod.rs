@@ -2,8 +2,8 @@
 //! graph, the paper's geometry-aware loss, data from Oxford-layout
 //! sequences through the core's front end, Adam, checkpoints.
 
-/// The training data (moved to [`crate::dataset::inputs`], shared with the PyTorch export).
-pub use crate::dataset::inputs as data;
+/// The training data (moved to [`crate::inputs`], shared with the PyTorch export).
+pub use crate::inputs as data;
 pub mod loss;
 pub mod net;
 pub mod trainer;

@@ -154,11 +154,11 @@ pub fn load_inputs(
     dir: &Path,
     cfg: &ModelConfig,
     label: String,
-) -> AnyResult<radarloc_host::dataset::inputs::SequenceData> {
+) -> AnyResult<radarloc_host::inputs::SequenceData> {
     let n = Sequence::open(dir, RADAR)?.len();
     let bar = progress(n);
     bar.set_message(label);
-    let d = radarloc_host::dataset::inputs::load_sequence(dir, cfg, &|| bar.inc(1))?;
+    let d = radarloc_host::inputs::load_sequence(dir, cfg, &|| bar.inc(1))?;
     bar.finish_and_clear();
     Ok(d)
 }

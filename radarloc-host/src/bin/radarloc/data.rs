@@ -100,7 +100,7 @@ impl ExportInputs {
         for name in &self.seqs {
             let d = load_inputs(&self.data.join(name), &cfg, name.clone())?;
             let path = self.out.join(format!("{name}.safetensors"));
-            radarloc_host::dataset::inputs::export(&d, &cfg, &path)?;
+            radarloc_host::inputs::export(&d, &cfg, &path)?;
             outln!("{}: {} scans", path.display(), d.images.len())?;
         }
         Ok(())

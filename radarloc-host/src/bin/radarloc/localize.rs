@@ -177,7 +177,7 @@ impl Eval {
                 .baseline_db
                 .iter()
                 .map(|s| match &self.baseline_inputs {
-                    Some(dir) => Ok(radarloc_host::dataset::inputs::read_exported(
+                    Some(dir) => Ok(radarloc_host::inputs::read_exported(
                         &dir.join(format!("{s}.safetensors")),
                     )?),
                     None => load_inputs(&self.data.join(s), &cfg, format!("database {s}")),

@@ -249,7 +249,7 @@ pub struct ForwardFloat {
 impl ForwardFloat {
     pub fn run(self) -> AnyResult<()> {
         let model = float_model(&self.weights, None)?;
-        let images = radarloc_host::dataset::inputs::read_exported_images(&self.inputs)?;
+        let images = radarloc_host::inputs::read_exported_images(&self.inputs)?;
         let n = self.limit.unwrap_or(images.len()).min(images.len());
         let mut res = Weights::default();
         let (mut p, mut q) = (Vec::with_capacity(3 * n), Vec::with_capacity(3 * n));
