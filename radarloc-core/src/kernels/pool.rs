@@ -26,32 +26,70 @@ fn check(
     Ok(())
 }
 
-/// Visits every output pixel with the input rows and column span of its
-/// window (padding excluded): `f(rows, lo, hi)` → output value.
-fn pool_s8(
+/// Widest input row a pool takes (the widest Cartesian grid).
+const MAX_ROW: usize = crate::MAX_GRID_WIDTH as usize;
+
+/// How a pool folds cells: the empty value, a cell into a column
+/// accumulator, two accumulators together.
+#[derive(Clone, Copy)]
+struct Fold<A> {
+    seed: A,
+    add: fn(A, i8) -> A,
+    merge: fn(A, A) -> A,
+}
+
+/// A pool as two passes per output row, as CMSIS-NN's `arm_max_pool_s8`
+/// does: the window's input rows are folded into one column accumulator
+/// (`add`, a tight loop over whole rows: no per-tap bounds), then each
+/// output takes its columns' span of it (`merge`, `finish` with the cell
+/// count). Max and sum are order-free, so the bits are the plain loop's.
+fn pool_s8<A: Copy>(
     input: &[i8],
     in_dims: Dims,
     window: Window,
     out: &mut [i8],
     out_dims: Dims,
-    f: impl Fn(&mut dyn Iterator<Item = &[i8]>, usize) -> i8,
+    Fold { seed, add, merge }: Fold<A>,
+    finish: impl Fn(A, usize) -> i8,
 ) -> Result<(), Error> {
     check(input, in_dims, window, out, out_dims)?;
     let (iw, ow) = (in_dims.w, out_dims.w);
     if in_dims.plane() == 0 || out_dims.plane() == 0 {
         return Ok(());
     }
+    let mut column = [seed; MAX_ROW];
+    let column = column.get_mut(..iw).ok_or(Error::OperandShape)?;
+    // `max(1)`: the sizes are non-zero (checked above), but a zero chunk
+    // size would be a panic path the no-panic link check finds.
     for (plane, out_plane) in input
         .chunks_exact(in_dims.plane().max(1))
         .zip(out.chunks_exact_mut(out_dims.plane().max(1)))
     {
         for (oy, out_row) in out_plane.chunks_exact_mut(ow.max(1)).enumerate() {
             let (y0, y1) = window.span(oy, in_dims.h);
+            column.fill(seed);
+            for row in plane.chunks_exact(iw.max(1)).take(y1).skip(y0) {
+                for (c, &v) in column.iter_mut().zip(row) {
+                    *c = add(*c, v);
+                }
+            }
+            let rows = y1.saturating_sub(y0);
+            // Non-overlapping windows inside the row (2 × 2 / 2: the
+            // attention and transition pools): one chunk per output.
+            if window.pad == 0 && window.stride == window.k && ow * window.k <= iw {
+                for (o, cells) in out_row.iter_mut().zip(column.chunks_exact(window.k.max(1))) {
+                    *o = finish(
+                        cells.iter().fold(seed, |a, &c| merge(a, c)),
+                        rows * window.k,
+                    );
+                }
+                continue;
+            }
             for (ox, o) in out_row.iter_mut().enumerate() {
                 let (x0, x1) = window.span(ox, iw);
-                let count = y1.saturating_sub(y0) * x1.saturating_sub(x0);
-                let mut rows = (y0..y1).filter_map(|y| plane.get(y * iw + x0..y * iw + x1.max(x0)));
-                *o = f(&mut rows, count);
+                let cells = column.get(x0..x1).unwrap_or(&[]);
+                let acc = cells.iter().fold(seed, |a, &c| merge(a, c));
+                *o = finish(acc, rows * cells.len());
             }
         }
     }
@@ -66,13 +104,26 @@ pub fn max_pool_s8(
     out: &mut [i8],
     out_dims: Dims,
 ) -> Result<(), Error> {
-    pool_s8(input, in_dims, window, out, out_dims, |rows, _| {
-        rows.flat_map(|r| r.iter().copied()).fold(i8::MIN, i8::max)
-    })
+    let max: fn(i8, i8) -> i8 = Ord::max;
+    pool_s8(
+        input,
+        in_dims,
+        window,
+        out,
+        out_dims,
+        Fold {
+            seed: i8::MIN,
+            add: max,
+            merge: max,
+        },
+        |m, _| m,
+    )
 }
 
 /// Average pool over `window`: the sum over the cells inside the input
-/// divided by their count, rounded half away from zero.
+/// divided by their count, rounded half away from zero. Column sums are
+/// i16 (a window of up to 15 × 15 cells of ±128 fits); larger windows
+/// sum in i32.
 pub fn avgpool_s8(
     input: &[i8],
     in_dims: Dims,
@@ -80,12 +131,33 @@ pub fn avgpool_s8(
     out: &mut [i8],
     out_dims: Dims,
 ) -> Result<(), Error> {
-    pool_s8(input, in_dims, window, out, out_dims, |rows, count| {
-        let sum = rows
-            .flat_map(|r| r.iter())
-            .fold(0i32, |s, &v| s.wrapping_add(i32::from(v)));
-        clamp_s8(rounded_mean(sum, count as i32), -128, 127)
-    })
+    let mean = |sum: i32, count: usize| clamp_s8(rounded_mean(sum, count as i32), -128, 127);
+    if window.k <= 15 {
+        let add: fn(i16, i8) -> i16 = |a, v| a + i16::from(v);
+        let merge: fn(i16, i16) -> i16 = |a, b| a + b;
+        pool_s8(
+            input,
+            in_dims,
+            window,
+            out,
+            out_dims,
+            Fold {
+                seed: 0,
+                add,
+                merge,
+            },
+            |s, n| mean(i32::from(s), n),
+        )
+    } else {
+        let add: fn(i32, i8) -> i32 = |a, v| a.wrapping_add(i32::from(v));
+        let merge: fn(i32, i32) -> i32 = i32::wrapping_add;
+        let fold = Fold {
+            seed: 0,
+            add,
+            merge,
+        };
+        pool_s8(input, in_dims, window, out, out_dims, fold, mean)
+    }
 }
 
 /// Global average pool: one value per channel, the rounded mean of its plane.
