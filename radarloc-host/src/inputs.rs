@@ -176,17 +176,25 @@ pub fn export(data: &SequenceData, cfg: &ModelConfig, path: &Path) -> Result<(),
     safetensors::serialize_to_file(views, Some(metadata), path).map_err(io)
 }
 
-/// The images of a file [`export`] wrote: `[N, W, W]` u8 as N images.
-pub fn read_exported_images(path: &Path) -> Result<Vec<Vec<u8>>, ModelError> {
-    let bytes = std::fs::read(path).map_err(|source| ModelError::Io {
+/// A file [`export`] wrote, read and parsed once: its bytes and the error
+/// that names it.
+fn read_export_file(path: &Path) -> Result<Vec<u8>, ModelError> {
+    std::fs::read(path).map_err(|source| ModelError::Io {
         path: path.display().to_string(),
         source,
-    })?;
-    let bad = |m: String| ModelError::Safetensors {
+    })
+}
+
+fn export_error(path: &Path, message: String) -> ModelError {
+    ModelError::Safetensors {
         path: path.display().to_string(),
-        message: m,
-    };
-    let st = safetensors::SafeTensors::deserialize(&bytes).map_err(|e| bad(e.to_string()))?;
+        message,
+    }
+}
+
+/// The `images` tensor of a parsed export file: `[N, W, W]` u8 as N images.
+fn images_of(st: &safetensors::SafeTensors<'_>, path: &Path) -> Result<Vec<Vec<u8>>, ModelError> {
+    let bad = |m: String| export_error(path, m);
     let view = st
         .tensor(export_names::IMAGES)
         .map_err(|e| bad(e.to_string()))?;
@@ -203,20 +211,22 @@ pub fn read_exported_images(path: &Path) -> Result<Vec<Vec<u8>>, ModelError> {
     }
 }
 
+/// The images of a file [`export`] wrote: `[N, W, W]` u8 as N images.
+pub fn read_exported_images(path: &Path) -> Result<Vec<Vec<u8>>, ModelError> {
+    let bytes = read_export_file(path)?;
+    let st = safetensors::SafeTensors::deserialize(&bytes)
+        .map_err(|e| export_error(path, e.to_string()))?;
+    images_of(&st, path)
+}
+
 /// Reads back a whole file that [`export`] wrote (images, targets and
 /// timestamps; named after the file): the same [`SequenceData`] the
 /// sequence folder gives, without its raw scans.
 pub fn read_exported(path: &Path) -> Result<SequenceData, ModelError> {
-    let images = read_exported_images(path)?;
-    let bytes = std::fs::read(path).map_err(|source| ModelError::Io {
-        path: path.display().to_string(),
-        source,
-    })?;
-    let bad = |m: String| ModelError::Safetensors {
-        path: path.display().to_string(),
-        message: m,
-    };
+    let bytes = read_export_file(path)?;
+    let bad = |m: String| export_error(path, m);
     let st = safetensors::SafeTensors::deserialize(&bytes).map_err(|e| bad(e.to_string()))?;
+    let images = images_of(&st, path)?;
     let n = images.len();
     let column = |name: &str, dtype: safetensors::Dtype, width: usize| {
         let view = st.tensor(name).map_err(|e| bad(e.to_string()))?;
