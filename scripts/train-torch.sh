@@ -6,7 +6,7 @@
 # than one 2-thread process, and one leaves a core for other work).
 # Resumable: run it again after a stop.
 #
-#   bash scripts/train-torch.sh DATASET INPUTS OUT [ARM ...]     (default: gp; also total, gp16, gp16x)
+#   bash scripts/train-torch.sh DATASET INPUTS OUT [ARM ...]     (default: gp; also total, gp16, gp16x, gp16x-ft, total-ft)
 #
 # DATASET is `radarloc simulate --out DATASET --validation 1 --extra-train 5`
 # (the default 5 + 5 traversals, one validation traversal, five more
@@ -47,7 +47,14 @@ for arm in "${arms[@]}"; do
     gp16) extra=(--samples-per-batch 16 --scans-per-sample 1) ;;
     # gp16 on twice the training traversals (20), 30 epochs.
     gp16x) extra=(--samples-per-batch 16 --scans-per-sample 1 --train $TRAIN $EXTRA --epochs 30) ;;
-    *) echo "unknown arm $arm (gp, total, gp16, gp16x)"; exit 2 ;;
+    # Warm restarts of gp16x's final weights (needs $out/gp16x/checkpoint.pt):
+    # a second cosine cycle from lr 3e-4, with L_gp (gp16x-ft) and with
+    # L_total, pairs of 4 scans 2 apart, β_rel and γ_rel floored at 0 (total-ft).
+    gp16x-ft) extra=(--samples-per-batch 16 --scans-per-sample 1 --train $TRAIN $EXTRA --epochs 20
+                     --lr 3e-4 --lr-min 1e-6 --warmup-steps 500 --init "$out/gp16x/checkpoint.pt") ;;
+    total-ft) extra=(--geometric --rel-log-weight-min 0 --train $TRAIN $EXTRA --epochs 20
+                     --lr 3e-4 --lr-min 1e-6 --warmup-steps 500 --init "$out/gp16x/checkpoint.pt") ;;
+    *) echo "unknown arm $arm (gp, total, gp16, gp16x, gp16x-ft, total-ft)"; exit 2 ;;
   esac
   python3 -m radarloc_train.train "${common[@]}" "${extra[@]}" --out "$out/$arm" > "$out/$arm.log" 2>&1 &
 done

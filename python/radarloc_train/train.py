@@ -56,6 +56,7 @@ class TrainConfig:
     bf16: bool = True
     val_every: int = 5
     threads: int = 0
+    init: str | None = None
 
 
 @dataclass
@@ -214,6 +215,15 @@ def run(cfg: TrainConfig, resume: bool = False, max_epochs_this_run: int | None 
         torch.set_rng_state(ck["torch_rng"])
         if rank == 0:
             log(f"resumed {out} at epoch {state.epoch} (step {state.step})")
+    elif cfg.init:
+        # A warm restart: another run's network and loss weights, this run's
+        # fresh optimizer and schedule. Its normalization must be this one's.
+        ck = torch.load(cfg.init, weights_only=False)
+        obj.load_state_dict(ck["model"])
+        if sorted(ck["config"]["train"]) != sorted(cfg.train):
+            raise SystemExit(f"--init {cfg.init} was trained on other sequences (its normalization differs)")
+        if rank == 0:
+            log(f"initialized from {cfg.init} (its epoch {ck['state']['epoch']})")
     # L_gp alone leaves β_rel, γ_rel without gradients.
     model = nn.parallel.DistributedDataParallel(obj, find_unused_parameters=not cfg.geometric) if world > 1 else obj
     if rank == 0:
@@ -308,6 +318,7 @@ def parse(argv: list[str] | None = None) -> tuple[TrainConfig, bool]:
     a.add_argument("--val", help="validation sequence (never a test traversal)")
     a.add_argument("--out", required=True, help="checkpoint folder")
     a.add_argument("--resume", action="store_true", help="continue the checkpoint in --out")
+    a.add_argument("--init", help="start from this checkpoint.pt's weights (fresh optimizer and schedule)")
     d = TrainConfig(graph="", inputs="", train=[], val=None, out="")
     for f in INT_OPTIONS:
         a.add_argument("--" + f.replace("_", "-"), type=int, default=getattr(d, f))
@@ -330,6 +341,7 @@ def parse(argv: list[str] | None = None) -> tuple[TrainConfig, bool]:
         hemisphere=not ns.no_hemisphere,
         bf16=not ns.fp32,
         rel_log_weight_min=ns.rel_log_weight_min,
+        init=ns.init,
         **{f: getattr(ns, f) for f in INT_OPTIONS + FLOAT_OPTIONS},
     )
     return cfg, ns.resume
