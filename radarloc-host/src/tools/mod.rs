@@ -1,5 +1,6 @@
 //! The model tools between training and the device.
 //!
+//! - [`equalize`]: per-channel range equalization across concatenations (before PTQ).
 //! - [`ptq`]: calibration and post-training quantization to a [`ptq::QuantModel`].
 //! - [`blob`]: the `.rlm` writer and reader.
 //! - [`inspect`]: the per-layer cost table.
@@ -9,6 +10,7 @@
 //!   on-target conformance.
 
 pub mod blob;
+pub mod equalize;
 pub mod golden;
 pub mod graph_desc;
 pub mod inspect;

@@ -416,3 +416,46 @@ pub fn quantize(
         translation_std,
     })
 }
+
+/// One packing run: the float model as quantized (equalized unless
+/// `equalize` is false), its calibrated ranges, the quantized model and
+/// what equalization changed.
+#[derive(Debug)]
+pub struct Packed {
+    /// The float network the int8 one approximates, layer for layer.
+    pub float: FloatModel,
+    /// Its calibrated group ranges.
+    pub ranges: Vec<GroupRange>,
+    /// The quantized model.
+    pub quant: QuantModel,
+    /// The channels stretched.
+    pub equalization: crate::tools::equalize::Equalization,
+}
+
+/// Equalizes (optionally), calibrates on `images` at `percentile` and
+/// quantizes `model`: what `radarloc pack` does, deterministic in its inputs.
+pub fn pack(
+    model: &FloatModel,
+    images: &[Vec<u8>],
+    percentile: f64,
+    equalize: bool,
+    scan: ScanGeometry,
+) -> Result<Packed, ModelError> {
+    let (float, equalization) = if equalize {
+        let (w, e) = crate::tools::equalize::equalize(model, images)?;
+        (FloatModel::new(*model.config(), w)?, e)
+    } else {
+        (
+            FloatModel::new(*model.config(), model.weights().clone())?,
+            Default::default(),
+        )
+    };
+    let ranges = calibrate(&float, images, percentile)?;
+    let quant = quantize(&float, &ranges, scan)?;
+    Ok(Packed {
+        float,
+        ranges,
+        quant,
+        equalization,
+    })
+}

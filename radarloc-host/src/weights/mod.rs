@@ -44,6 +44,11 @@ impl Weights {
         self.tensors.get(name)
     }
 
+    /// The tensor `name`, to change in place.
+    pub fn get_mut(&mut self, name: &str) -> Option<&mut Tensor> {
+        self.tensors.get_mut(name)
+    }
+
     /// The tensor `name`, which must have `shape`.
     pub fn expect(&self, name: &str, shape: &[usize]) -> Result<&Tensor, ModelError> {
         let t = self

@@ -10,7 +10,7 @@ use radarloc_host::reference::float::FloatModel;
 use radarloc_host::reference::int::IntModel;
 use radarloc_host::tools::blob::{read_blob, write_blob};
 use radarloc_host::tools::inspect::{inspect, render};
-use radarloc_host::tools::ptq::{calibrate, calibration_report, quantize};
+use radarloc_host::tools::ptq::{calibration_report, pack};
 use radarloc_host::weights::names::{is_resnet, layer_name};
 use radarloc_host::weights::Weights;
 
@@ -120,6 +120,14 @@ pub struct Pack {
     /// Two-sided percentile of the activation ranges (100 = min/max).
     #[arg(long, default_value_t = 100.0)]
     percentile: f64,
+    /// Quantize the weights as trained: no range equalization across the
+    /// dense blocks' concatenations (`tools::equalize`).
+    #[arg(long)]
+    no_equalize: bool,
+    /// Also write the float weights as quantized (after equalization; the
+    /// same function as `--weights`): `quant-error`'s layer-by-layer reference.
+    #[arg(long)]
+    equalized_weights: Option<PathBuf>,
     /// Output blob.
     #[arg(long)]
     out: PathBuf,
@@ -146,11 +154,16 @@ impl Pack {
             images.len(),
             self.percentile
         );
-        let ranges = calibrate(&model, &images, self.percentile)?;
-        let q = quantize(&model, &ranges, RADAR)?;
-        let blob = write_blob(&q)?;
+        let packed = pack(&model, &images, self.percentile, !self.no_equalize, RADAR)?;
+        for (group, n, k) in &packed.equalization.groups {
+            eprintln!("equalized group {group}: {n} channels stretched, geometric mean ×{k:.2}");
+        }
+        let blob = write_blob(&packed.quant)?;
         write(&self.out, &blob)?;
-        let text = calibration_report(&model, &ranges);
+        if let Some(path) = &self.equalized_weights {
+            packed.float.weights().save(path).map_err(at(path))?;
+        }
+        let text = calibration_report(&packed.float, &packed.ranges);
         match &self.report {
             Some(path) => write(path, &text)?,
             None => out!("{text}")?,
