@@ -231,6 +231,16 @@ pub enum Error {
     /// The pose came out non-finite (cannot happen for a validated blob;
     /// reported rather than returned).
     NonFinitePose,
+    /// A [`FilterConfig`](crate::filter::FilterConfig) value is not finite
+    /// and positive (fix noise, gate, position bound) or allows no rejection.
+    BadFilterConfig,
+    /// A covariance handed to the filter has a non-finite entry or a
+    /// negative variance.
+    BadCovariance,
+    /// An odometry increment is not finite or beyond one step's bound
+    /// ([`MAX_STEP_M`](crate::filter::MAX_STEP_M),
+    /// [`MAX_STEP_RAD`](crate::filter::MAX_STEP_RAD)).
+    BadOdometry,
 }
 
 impl fmt::Display for Error {
@@ -335,6 +345,11 @@ impl fmt::Display for Error {
                 )
             }
             Error::NonFinitePose => f.write_str("the pose is not finite"),
+            Error::BadFilterConfig => f.write_str("invalid pose filter configuration"),
+            Error::BadCovariance => {
+                f.write_str("covariance with a non-finite entry or a negative variance")
+            }
+            Error::BadOdometry => f.write_str("odometry increment not finite or out of range"),
         }
     }
 }

@@ -34,6 +34,7 @@ pub mod blob;
 #[cfg(feature = "capi")]
 pub mod capi;
 pub mod error;
+pub mod filter;
 pub mod geometry;
 pub mod interpreter;
 pub mod kernels;

@@ -77,7 +77,9 @@ fn input_channels(op: &Op) -> Vec<(usize, usize)> {
     op.inputs
         .iter()
         .filter(|v| v.is_some())
-        .flat_map(|v| (0..usize::from(v.c)).map(move |i| (usize::from(v.buffer), usize::from(v.c0) + i)))
+        .flat_map(|v| {
+            (0..usize::from(v.c)).map(move |i| (usize::from(v.buffer), usize::from(v.c0) + i))
+        })
         .collect()
 }
 
@@ -98,7 +100,8 @@ fn equalizable_groups(model: &FloatModel) -> Vec<bool> {
         }
         for v in op.inputs.iter().filter(|v| v.is_some()) {
             let in_group = group_of(v.buffer);
-            let reader_ok = matches!(op.kind, OpKind::Affine { .. }) || (pool && in_group == out_group);
+            let reader_ok =
+                matches!(op.kind, OpKind::Affine { .. }) || (pool && in_group == out_group);
             if !reader_ok {
                 ok[in_group] = false;
             }
@@ -161,8 +164,16 @@ pub fn equalize(
             OpKind::Conv { .. } => r
                 .iter()
                 .map(|&(lo, hi)| {
-                    let up = if hi > 0.0 { span[gi].1 / hi } else { f32::INFINITY };
-                    let down = if lo < 0.0 { span[gi].0 / lo } else { f32::INFINITY };
+                    let up = if hi > 0.0 {
+                        span[gi].1 / hi
+                    } else {
+                        f32::INFINITY
+                    };
+                    let down = if lo < 0.0 {
+                        span[gi].0 / lo
+                    } else {
+                        f32::INFINITY
+                    };
                     let k = up.min(down);
                     if k.is_finite() {
                         k.clamp(1.0, MAX_STRETCH)
@@ -209,7 +220,10 @@ pub fn equalize(
             continue;
         }
         let chans = input_channels(op);
-        if !chans.iter().all(|&(b, _)| groups[usize::from(g.buffers()[b].group)]) {
+        if !chans
+            .iter()
+            .all(|&(b, _)| groups[usize::from(g.buffers()[b].group)])
+        {
             continue;
         }
         let k: Vec<f32> = chans.iter().map(|&(b, c)| stretch[b][c]).collect();
@@ -224,7 +238,9 @@ pub fn equalize(
             let channels: usize = g
                 .ops()
                 .iter()
-                .filter(|op| matches!(op.kind, OpKind::Conv { .. }) && group_of(op.output.buffer) == gi)
+                .filter(|op| {
+                    matches!(op.kind, OpKind::Conv { .. }) && group_of(op.output.buffer) == gi
+                })
                 .map(|op| usize::from(op.output.c))
                 .sum();
             report
@@ -259,11 +275,19 @@ mod tests {
         let (w, report) = equalize(&model, &imgs).unwrap();
         // The three dense blocks.
         assert_eq!(report.groups.len(), 3, "{report:?}");
-        assert!(report.groups.iter().all(|&(_, n, k)| n > 0 && k > 1.0), "{report:?}");
+        assert!(
+            report.groups.iter().all(|&(_, n, k)| n > 0 && k > 1.0),
+            "{report:?}"
+        );
         let eq = FloatModel::new(MICRO, w).unwrap();
         for image in &imgs {
             let (a, b) = (model.forward(image).unwrap(), eq.forward(image).unwrap());
-            for (x, y) in a.p_norm.iter().chain(&a.log_q).zip(b.p_norm.iter().chain(&b.log_q)) {
+            for (x, y) in a
+                .p_norm
+                .iter()
+                .chain(&a.log_q)
+                .zip(b.p_norm.iter().chain(&b.log_q))
+            {
                 assert!((x - y).abs() <= 1e-4 * (1.0 + x.abs()), "{a:?} vs {b:?}");
             }
         }
