@@ -135,6 +135,7 @@ impl From<Error> for radarloc_status {
                 RADARLOC_ERROR_BLOB_MISMATCH
             }
             Error::BadNormalization
+            | Error::BadFixNoise
             | Error::BufferTable
             | Error::BadQuantization { .. }
             | Error::TensorTable

@@ -234,6 +234,9 @@ pub enum Error {
     /// A [`FilterConfig`](crate::filter::FilterConfig) value is not finite
     /// and positive (fix noise, gate, position bound) or allows no rejection.
     BadFilterConfig,
+    /// The blob's fix noise is neither all zero (not calibrated) nor three
+    /// values in [1e-4, 1e4].
+    BadFixNoise,
     /// A covariance handed to the filter has a non-finite entry or a
     /// negative variance.
     BadCovariance,
@@ -346,6 +349,7 @@ impl fmt::Display for Error {
             }
             Error::NonFinitePose => f.write_str("the pose is not finite"),
             Error::BadFilterConfig => f.write_str("invalid pose filter configuration"),
+            Error::BadFixNoise => f.write_str("fix noise not zero or in [1e-4, 1e4]"),
             Error::BadCovariance => {
                 f.write_str("covariance with a non-finite entry or a negative variance")
             }

@@ -35,6 +35,7 @@ pub mod quantized;
 pub mod reference;
 pub mod sim;
 pub mod tools;
+pub mod tracking;
 #[cfg(feature = "train")]
 pub mod train;
 pub mod weights;

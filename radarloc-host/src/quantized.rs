@@ -40,4 +40,7 @@ pub struct QuantModel {
     pub translation_mean: [f32; 3],
     /// Translation normalization std.
     pub translation_std: [f32; 3],
+    /// The fix's one-σ error (along m, across m, yaw rad); zeros when not
+    /// calibrated.
+    pub fix_noise: [f32; 3],
 }

@@ -292,6 +292,21 @@ fn each_semantic_defect_has_its_own_variant() {
             Error::BadNormalization,
         ),
         (
+            "fix noise NaN",
+            edited(|p| p.h.fix_noise = [1.0, f32::NAN, 0.01]),
+            Error::BadFixNoise,
+        ),
+        (
+            "fix noise partly zero",
+            edited(|p| p.h.fix_noise = [1.0, 0.0, 0.01]),
+            Error::BadFixNoise,
+        ),
+        (
+            "fix noise negative",
+            edited(|p| p.h.fix_noise = [-1.0, 1.0, 0.01]),
+            Error::BadFixNoise,
+        ),
+        (
             "buffer table short",
             edited(|p| p.buffers.truncate(p.buffers.len() - 8)),
             Error::BufferTable,

@@ -98,6 +98,7 @@ fn blob_header_decodes_to_what_was_written() {
     let mut q = quantize(&model, &ranges, ScanGeometry::CTS350X).unwrap();
     q.translation_mean = [5_735_100.0, 620_010.0, -0.5];
     q.translation_std = [40.0, 12.5, 0.1];
+    q.fix_noise = [4.5, 2.25, 0.015];
     let blob = write_blob(&q).unwrap();
     assert_eq!(&blob[..4], &MAGIC);
     assert_eq!(u16::from_le_bytes([blob[4], blob[5]]), VERSION);
@@ -109,7 +110,16 @@ fn blob_header_decodes_to_what_was_written() {
     assert_eq!(ScanGeometry::from(d.header.scan), ScanGeometry::CTS350X);
     assert_eq!(d.header.translation_mean, q.translation_mean);
     assert_eq!(d.header.translation_std, q.translation_std);
+    assert_eq!(d.header.fix_noise, q.fix_noise);
     assert_eq!(read_blob(&blob).unwrap(), q);
+    let noise = radarloc_core::Model::micro(&blob)
+        .unwrap()
+        .fix_noise()
+        .unwrap();
+    assert_eq!(
+        (noise.along_m, noise.across_m, noise.yaw_rad),
+        (4.5, 2.25, 0.015)
+    );
     // Any flipped byte is caught by the CRC.
     let mut bad = blob.clone();
     bad[blob.len() / 2] ^= 1;

@@ -10,7 +10,7 @@ use crate::geometry::ScanGeometry;
 pub const MAGIC: [u8; 4] = *b"RLMB";
 /// Format version this crate reads and writes. Readers reject any other.
 /// (Version 2 added the total length to the prefix.)
-pub const VERSION: u16 = 2;
+pub const VERSION: u16 = 3;
 /// Bytes before the header: magic, version (u16), flags (u16, 0), blob
 /// length (u32), header length (u32).
 pub const PREFIX_BYTES: usize = 16;
@@ -86,6 +86,10 @@ pub struct BlobHeader<'a> {
     pub translation_mean: [f32; 3],
     /// Training-set translation standard deviation, metres.
     pub translation_std: [f32; 3],
+    /// One-σ error of a fix in the vehicle frame — along-track (m),
+    /// across-track (m), yaw (rad) — calibrated on held-out scans for the
+    /// pose filter; all zero when not calibrated (version 3).
+    pub fix_noise: [f32; 3],
     /// One [`BufferRecord`] per graph buffer, in buffer order.
     pub buffers: &'a [u8],
     /// [`TensorRecord`]s, sorted by (op, role).
@@ -269,3 +273,7 @@ pub const MAX_TRANSLATION_MEAN_M: f32 = 1e8;
 pub const MIN_TRANSLATION_STD_M: f32 = 1e-6;
 /// Largest translation std (m): a region of 10 000 km.
 pub const MAX_TRANSLATION_STD_M: f32 = 1e7;
+/// Smallest calibrated fix σ (m or rad).
+pub const MIN_FIX_SIGMA: f32 = 1e-4;
+/// Largest calibrated fix σ (m or rad).
+pub const MAX_FIX_SIGMA: f32 = 1e4;

@@ -9,8 +9,8 @@ pub mod writer;
 
 pub use crc::{crc32, Crc32};
 pub use format::{
-    BlobHeader, BufferRecord, DType, Role, ScanRecord, TensorRecord, MAX_DEQUANT,
-    MAX_TRANSLATION_MEAN_M, MAX_TRANSLATION_STD_M, MIN_TRANSLATION_STD_M,
+    BlobHeader, BufferRecord, DType, Role, ScanRecord, TensorRecord, MAX_DEQUANT, MAX_FIX_SIGMA,
+    MAX_TRANSLATION_MEAN_M, MAX_TRANSLATION_STD_M, MIN_FIX_SIGMA, MIN_TRANSLATION_STD_M,
 };
 pub use reader::Blob;
 pub use tensors::{OpTensors, TensorCursor};

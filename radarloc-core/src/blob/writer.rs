@@ -119,6 +119,7 @@ mod tests {
             grid_resolution_m: 1.5,
             translation_mean: [1.0, 2.0, 3.0],
             translation_std: [4.0, 5.0, 6.0],
+            fix_noise: [3.0, 1.5, 0.01],
             buffers: &[7; 16],
             tensors: &[],
             payload_len,

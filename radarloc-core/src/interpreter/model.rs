@@ -5,8 +5,8 @@ use crate::blob::format::{
     BufferRecord, DType, Role, BUFFER_RECORD_BYTES, PAYLOAD_ALIGN, TENSOR_RECORD_BYTES,
 };
 use crate::blob::{
-    Blob, TensorCursor, MAX_DEQUANT, MAX_TRANSLATION_MEAN_M, MAX_TRANSLATION_STD_M,
-    MIN_TRANSLATION_STD_M,
+    Blob, TensorCursor, MAX_DEQUANT, MAX_FIX_SIGMA, MAX_TRANSLATION_MEAN_M, MAX_TRANSLATION_STD_M,
+    MIN_FIX_SIGMA, MIN_TRANSLATION_STD_M,
 };
 use crate::error::Error;
 use crate::geometry::{CartesianGrid, ScanGeometry};
@@ -206,6 +206,13 @@ impl<'g, 'b> Model<'g, 'b> {
         if !mean_ok || !std_ok {
             return Err(Error::BadNormalization);
         }
+        let n = h.fix_noise;
+        let calibrated = n
+            .iter()
+            .all(|v| (MIN_FIX_SIGMA..=MAX_FIX_SIGMA).contains(v));
+        if !calibrated && n != [0.0; 3] {
+            return Err(Error::BadFixNoise);
+        }
         Ok(())
     }
 
@@ -365,6 +372,16 @@ impl<'g, 'b> Model<'g, 'b> {
     /// The scan geometry the model was trained on.
     pub fn scan_geometry(&self) -> ScanGeometry {
         self.blob.header.scan.into()
+    }
+
+    /// The fix noise calibrated for the pose filter, if the blob has one.
+    pub fn fix_noise(&self) -> Option<crate::filter::FixNoise> {
+        let [along_m, across_m, yaw_rad] = self.blob.header.fix_noise;
+        (along_m > 0.0).then_some(crate::filter::FixNoise {
+            along_m,
+            across_m,
+            yaw_rad,
+        })
     }
 
     /// The model's Cartesian input grid.

@@ -39,7 +39,7 @@ impl ScanResult {
     }
 
     /// The errors of estimate (`p`, `q` as w, x, y, z) against `truth`.
-    fn new(truth: Target, p: [f64; 3], q: [f64; 4]) -> Self {
+    pub fn new(truth: Target, p: [f64; 3], q: [f64; 4]) -> Self {
         let d = (0..3)
             .map(|i| (p[i] - truth.p[i]).powi(2))
             .sum::<f64>()

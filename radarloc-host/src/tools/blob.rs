@@ -95,6 +95,7 @@ pub fn write_blob(model: &QuantModel) -> Result<Vec<u8>, ModelError> {
         grid_resolution_m: model.cfg.input.resolution_m,
         translation_mean: model.translation_mean,
         translation_std: model.translation_std,
+        fix_noise: model.fix_noise,
         buffers: &buffers,
         tensors: &tensors,
         payload_len: payload.len() as u32,
@@ -183,5 +184,6 @@ pub fn read_blob(blob: &[u8]) -> Result<QuantModel, ModelError> {
         ops,
         translation_mean: h.translation_mean,
         translation_std: h.translation_std,
+        fix_noise: h.fix_noise,
     })
 }

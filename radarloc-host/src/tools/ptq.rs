@@ -414,6 +414,7 @@ pub fn quantize(
         ops,
         translation_mean,
         translation_std,
+        fix_noise: [0.0; 3],
     })
 }
 

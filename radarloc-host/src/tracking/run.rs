@@ -1,0 +1,134 @@
+//! The core's pose filter over a sequence: noisy odometry from the exact
+//! one, each scan's int8 fix, the filtered track and its errors, and the
+//! kidnapped-start experiment.
+
+use radarloc_core::filter::{FilterConfig, Odometry, PlanarPose, PoseFilter, Status};
+use radarloc_core::Pose;
+
+use crate::dataset::oxford::OdometryRecord;
+use crate::eval::ScanResult;
+use crate::pose::exp_quaternion;
+use crate::tracking::fix_noise::yaw_of;
+use crate::tracking::odometry::{compose, OdometryNoise};
+
+/// How a sequence is tracked.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TrackConfig {
+    /// The core filter's parameters.
+    pub filter: FilterConfig,
+    /// The odometry's noise.
+    pub noise: OdometryNoise,
+    /// Seed of the odometry noise.
+    pub seed: u64,
+}
+
+/// A sequence tracked.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Tracked {
+    /// The filtered pose after each scan's update.
+    pub filtered: Vec<ScanResult>,
+    /// The status after each scan.
+    pub status: Vec<Status>,
+    /// Fixes rejected.
+    pub rejected: u32,
+    /// Re-initializations after the first fix.
+    pub reinitializations: u32,
+}
+
+/// The core pose of an evaluated estimate (f64 → f32 is exact for the
+/// int8 core's own outputs).
+fn as_core_pose(r: &ScanResult) -> Pose {
+    let [w, x, y, z] = r.q.map(|v| v as f32);
+    let q = nalgebra::UnitQuaternion::new_unchecked(nalgebra::Quaternion::new(w, x, y, z));
+    Pose {
+        translation: nalgebra::Vector3::new(r.p[0] as f32, r.p[1] as f32, r.p[2] as f32),
+        rotation: q,
+        p_norm: [0.0; 3],
+        log_q: [0.0; 3],
+        q: [w, x, y, z],
+    }
+}
+
+/// Runs the filter over `raw` (the int8 fixes of scans at `timestamps`, in
+/// time order) with `odometry` (the sequence's exact scan-to-scan records)
+/// made noisy by `cfg.noise`. With `start`, the filter begins there with a
+/// confident covariance (1 m, 1°) instead of waiting for the first fix.
+pub fn track(
+    raw: &[ScanResult],
+    timestamps: &[i64],
+    odometry: &[OdometryRecord],
+    cfg: &TrackConfig,
+    start: Option<PlanarPose>,
+) -> Result<Tracked, radarloc_core::Error> {
+    let noisy = cfg.noise.apply(odometry, cfg.seed);
+    let mut f = PoseFilter::new(cfg.filter)?;
+    if let Some(p) = start {
+        let deg = 1f32.to_radians();
+        f.init(
+            p,
+            &[[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, deg * deg]],
+        )?;
+    }
+    let mut out = Tracked {
+        filtered: Vec::with_capacity(raw.len()),
+        status: Vec::with_capacity(raw.len()),
+        rejected: 0,
+        reinitializations: 0,
+    };
+    for (i, r) in raw.iter().enumerate() {
+        if i > 0 {
+            if let Some(inc) = compose(&noisy, timestamps[i - 1], timestamps[i]) {
+                let o = Odometry {
+                    dx_m: inc.x as f32,
+                    dy_m: inc.y as f32,
+                    dyaw_rad: inc.yaw as f32,
+                };
+                f.predict(o, &cfg.noise.covariance(&inc))?;
+            }
+        }
+        let status = f.update(&as_core_pose(r))?;
+        let s = f.state();
+        let q = s.rotation().into_inner();
+        let p = [s.pose.northing, s.pose.easting, s.down_m].map(f64::from);
+        out.filtered.push(ScanResult::new(
+            r.truth,
+            p,
+            [q.w, q.i, q.j, q.k].map(f64::from),
+        ));
+        out.status.push(status);
+        out.rejected = s.rejected;
+        out.reinitializations = s.reinitializations;
+    }
+    Ok(out)
+}
+
+/// The true planar pose of `r` moved `offset_m` north and turned `yaw_deg`:
+/// the kidnapped start.
+pub fn kidnapped_start(r: &ScanResult, offset_m: f64, yaw_deg: f64) -> PlanarPose {
+    let yaw = yaw_of(exp_quaternion(r.truth.log_q)) + yaw_deg.to_radians();
+    PlanarPose {
+        northing: (r.truth.p[0] + offset_m) as f32,
+        easting: r.truth.p[1] as f32,
+        yaw: radarloc_core::filter::wrap_angle(yaw as f32),
+    }
+}
+
+/// Scans until the error is first below `threshold_m` (1-based: 1 = the
+/// first update), if it ever is.
+pub fn scans_to_converge(filtered: &[ScanResult], threshold_m: f64) -> Option<usize> {
+    filtered
+        .iter()
+        .position(|r| r.translation_m < threshold_m)
+        .map(|i| i + 1)
+}
+
+/// Mean, median and 95th percentile of `v`.
+pub fn stats(v: &[f64]) -> [f64; 3] {
+    if v.is_empty() {
+        return [f64::NAN; 3];
+    }
+    let mut s = v.to_vec();
+    s.sort_by(f64::total_cmp);
+    let q = |p: f64| s[((p * (s.len() - 1) as f64).round() as usize).min(s.len() - 1)];
+    [v.iter().sum::<f64>() / v.len() as f64, q(0.5), q(0.95)]
+}
