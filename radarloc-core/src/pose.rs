@@ -21,6 +21,13 @@ pub struct Pose {
     pub log_q: [f32; 3],
     /// `rotation` as (w, x, y, z), the exact bits the exponential map gave.
     pub q: [f32; 4],
+    /// The translation relative to [`Self::origin`], `p_norm·std`, at full
+    /// f32 precision (a UTM northing in f32 has a 0.5 m step; this does
+    /// not): what the pose filter works in.
+    pub local: [f32; 3],
+    /// The map origin `local` is relative to: the training set's mean
+    /// translation (the blob's `translation_mean`).
+    pub origin: [f32; 3],
 }
 
 /// The exponential map of a pure quaternion: `exp(v) = (cos‖v‖, v/‖v‖·sin‖v‖)`,
@@ -77,6 +84,7 @@ impl Pose {
                 .chain(&pose.log_q)
                 .chain(pose.translation.iter())
                 .chain(&pose.q)
+                .chain(&pose.local)
                 .all(|v| v.is_finite());
         if finite {
             Ok(pose)
@@ -86,14 +94,12 @@ impl Pose {
     }
 
     fn compute(p_norm: [f32; 3], log_q: [f32; 3], mean: [f32; 3], std: [f32; 3]) -> Self {
-        let p: [f32; 3] = core::array::from_fn(|i| {
-            let (n, s, m) = (
-                p_norm.get(i).copied().unwrap_or(0.0),
-                std.get(i).copied().unwrap_or(1.0),
-                mean.get(i).copied().unwrap_or(0.0),
-            );
-            n * s + m
-        });
+        let [n0, n1, n2] = p_norm;
+        let [s0, s1, s2] = std;
+        let local = [n0 * s0, n1 * s1, n2 * s2];
+        let [l0, l1, l2] = local;
+        let [m0, m1, m2] = mean;
+        let p = [l0 + m0, l1 + m1, l2 + m2];
         let q = exp_map(log_q);
         let [w, qx, qy, qz] = q;
         let [px, py, pz] = p;
@@ -103,6 +109,8 @@ impl Pose {
             p_norm,
             log_q,
             q,
+            local,
+            origin: mean,
         }
     }
 }

@@ -19,6 +19,12 @@
 //!   the next fix re-initializes the filter (a kidnapped car recovers);
 //! - [`PoseFilter::state`] is the pose, its covariance and a [`Status`].
 //!
+//! Positions are local: relative to the map origin the fixes carry
+//! ([`Pose::origin`], the model's training-set mean), from
+//! [`Pose::local`]. A UTM northing in f32 moves in 0.5 m steps, too coarse
+//! to integrate 0.4 m odometry steps on; offsets of a few km keep 0.25 mm.
+//! A fix with another origin (another model) re-initializes the filter.
+//!
 //! Numerics: all f32, no fused multiply-add, `libm` for sin/cos/atan2/sqrt,
 //! so host and target compute the same bits. Every covariance is
 //! symmetrized, its variances kept in [[`MIN_VARIANCE`], [`MAX_VARIANCE`]]
@@ -105,7 +111,8 @@ impl FilterConfig {
     }
 }
 
-/// A planar pose: northing, easting (m), yaw (rad, from north towards east).
+/// A planar pose: northing, easting (m, relative to the map origin), yaw
+/// (rad, from north towards east).
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct PlanarPose {
     /// Northing (m).
@@ -152,11 +159,13 @@ pub enum Status {
 /// The filter's output.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct FilterState {
-    /// The planar pose.
+    /// The planar pose, relative to `origin`.
     pub pose: PlanarPose,
+    /// The map origin (northing, easting, down; m) of the fixes.
+    pub origin: [f32; 3],
     /// Its covariance (northing, easting, yaw), m² and rad².
     pub covariance: Mat3,
-    /// Down (m), roll and pitch (rad) of the latest accepted fix.
+    /// Down (m, relative to the origin) of the latest accepted fix.
     pub down_m: f32,
     /// Roll (rad).
     pub roll: f32,
@@ -185,6 +194,7 @@ impl FilterState {
 
 /// A fix's planar pose and pass-through axes, checked.
 struct Fix {
+    origin: [f32; 3],
     planar: PlanarPose,
     down_m: f32,
     roll: f32,
@@ -194,9 +204,10 @@ struct Fix {
 impl Fix {
     fn of(pose: &Pose) -> Result<Self, Error> {
         let [w, x, y, z] = pose.q;
-        let t = pose.translation;
-        let finite = pose.q.iter().all(|v| v.is_finite()) && t.iter().all(|v| v.is_finite());
-        if !finite || t.x.abs() > MAX_COORDINATE_M || t.y.abs() > MAX_COORDINATE_M {
+        let [n, e, d] = pose.local;
+        let finite = pose.q.iter().all(|v| v.is_finite())
+            && pose.local.iter().chain(&pose.origin).all(|v| v.is_finite());
+        if !finite || n.abs() > MAX_COORDINATE_M || e.abs() > MAX_COORDINATE_M {
             return Err(Error::NonFinitePose);
         }
         // Z-Y-X Euler angles of the unit quaternion, with `libm` (not the
@@ -208,12 +219,13 @@ impl Fix {
             return Err(Error::NonFinitePose);
         }
         Ok(Self {
+            origin: pose.origin,
             planar: PlanarPose {
-                northing: t.x,
-                easting: t.y,
+                northing: n,
+                easting: e,
                 yaw: wrap_angle(yaw),
             },
-            down_m: t.z,
+            down_m: d,
             roll,
             pitch,
         })
@@ -247,12 +259,17 @@ impl PoseFilter {
         &self.state
     }
 
-    /// Starts from a known pose (e.g. the last one stored at shutdown),
-    /// status [`Status::Tracking`].
-    pub fn init(&mut self, pose: PlanarPose, covariance: &Mat3) -> Result<(), Error> {
+    /// Starts from a known pose relative to `origin` (e.g. the last one
+    /// stored at shutdown), status [`Status::Tracking`].
+    pub fn init(
+        &mut self,
+        origin: [f32; 3],
+        pose: PlanarPose,
+        covariance: &Mat3,
+    ) -> Result<(), Error> {
         let p = sanitize(covariance).ok_or(Error::BadCovariance)?;
         let v = pose.vec();
-        if !v.iter().all(|x| x.is_finite())
+        if !v.iter().chain(&origin).all(|x| x.is_finite())
             || pose.northing.abs() > MAX_COORDINATE_M
             || pose.easting.abs() > MAX_COORDINATE_M
         {
@@ -263,6 +280,7 @@ impl PoseFilter {
             ..pose
         };
         self.state.covariance = p;
+        self.state.origin = origin;
         self.state.status = Status::Tracking;
         self.state.consecutive_rejections = 0;
         Ok(())
@@ -325,6 +343,7 @@ impl PoseFilter {
             s.reinitializations = s.reinitializations.saturating_add(1);
         }
         s.pose = fix.planar;
+        s.origin = fix.origin;
         s.covariance = r;
         s.status = Status::Reinitialized;
         s.consecutive_rejections = 0;
@@ -337,7 +356,8 @@ impl PoseFilter {
         let fix = Fix::of(pose)?;
         self.state.fixes = self.state.fixes.saturating_add(1);
         let p = self.state.covariance;
-        let lost = libm::sqrtf(p[0][0].max(p[1][1])) > self.config.max_position_sigma_m;
+        let lost = libm::sqrtf(p[0][0].max(p[1][1])) > self.config.max_position_sigma_m
+            || fix.origin.map(f32::to_bits) != self.state.origin.map(f32::to_bits);
         if self.state.status == Status::Initializing || lost {
             self.reinitialize(&fix);
             return Ok(Status::Reinitialized);

@@ -11,6 +11,8 @@ const NOISE: FixNoise = FixNoise {
     yaw_rad: 0.02,
 };
 
+const ORIGIN: [f32; 3] = [5_735_600.0, 620_400.0, 0.0];
+
 fn q_odo() -> Mat3 {
     diagonal([0.01, 0.01, 1e-5])
 }
@@ -20,11 +22,13 @@ fn fix(n: f32, e: f32, yaw: f32) -> Pose {
     let r = UnitQuaternion::from_euler_angles(0.01, -0.02, yaw);
     let q = r.into_inner();
     Pose {
-        translation: Vector3::new(n, e, 0.5),
+        translation: Vector3::new(n + ORIGIN[0], e + ORIGIN[1], 0.5 + ORIGIN[2]),
         rotation: r,
         p_norm: [0.0; 3],
         log_q: [0.0; 3],
         q: [q.w, q.i, q.j, q.k],
+        local: [n, e, 0.5],
+        origin: ORIGIN,
     }
 }
 
@@ -146,6 +150,7 @@ fn an_outlier_is_gated_and_counted() {
 fn a_kidnapped_filter_reinitializes_after_max_rejections() {
     let mut f = filter();
     f.init(
+        ORIGIN,
         PlanarPose {
             northing: 200.0,
             easting: 0.0,
@@ -261,7 +266,7 @@ fn bad_inputs_are_refused_and_leave_the_state_unchanged() {
         Err(Error::BadCovariance)
     );
     let mut p = fix(0.0, 0.0, 0.0);
-    p.translation[0] = nan;
+    p.local[0] = nan;
     assert_eq!(f.update(&p), Err(Error::NonFinitePose));
     let mut p = fix(0.0, 0.0, 0.0);
     p.q[3] = f32::INFINITY;
@@ -270,6 +275,7 @@ fn bad_inputs_are_refused_and_leave_the_state_unchanged() {
     assert_eq!(f.state(), &before);
     assert_eq!(
         f.init(
+            ORIGIN,
             PlanarPose {
                 northing: nan,
                 easting: 0.0,
@@ -347,4 +353,43 @@ fn bits_reflect_the_state() {
     assert_eq!(f32::from_bits(b[0]), 3.0);
     assert_eq!(f32::from_bits(b[1]), 4.0);
     assert_eq!(b[15] & 0xff, Status::Reinitialized as u32);
+}
+
+#[test]
+fn small_steps_far_from_the_equator_are_integrated_exactly_enough() {
+    // 0.4 m steps: in absolute f32 northing (0.5 m resolution) they would
+    // round away; locally they add up.
+    let mut f = filter();
+    f.update(&fix(0.0, 0.0, 0.0)).unwrap();
+    for _ in 0..1000 {
+        f.predict(
+            Odometry {
+                dx_m: 0.4,
+                dy_m: 0.0,
+                dyaw_rad: 0.0,
+            },
+            &q_odo(),
+        )
+        .unwrap();
+    }
+    assert!(
+        (f.state().pose.northing - 400.0).abs() < 0.05,
+        "{:?}",
+        f.state().pose
+    );
+    assert_eq!(f.state().origin, ORIGIN);
+}
+
+#[test]
+fn a_fix_from_another_origin_reinitializes() {
+    let mut f = filter();
+    f.update(&fix(0.0, 0.0, 0.0)).unwrap();
+    f.update(&fix(1.0, 0.0, 0.0)).unwrap();
+    let mut other = fix(500.0, 0.0, 0.0);
+    other.origin = [0.0; 3];
+    assert_eq!(f.update(&other).unwrap(), Status::Reinitialized);
+    assert_eq!(
+        (f.state().origin, f.state().pose.northing),
+        ([0.0; 3], 500.0)
+    );
 }

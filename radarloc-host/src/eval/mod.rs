@@ -32,10 +32,12 @@ pub struct ScanResult {
 }
 
 impl ScanResult {
-    /// The errors of the core's `pose` against `truth`.
+    /// The errors of the core's `pose` against `truth`, its position as
+    /// origin + local in f64 (the f32 `translation` of a UTM northing has
+    /// a 0.5 m step).
     pub fn of_pose(truth: Target, pose: &radarloc_core::Pose) -> Self {
-        let p = [pose.translation.x, pose.translation.y, pose.translation.z];
-        Self::new(truth, p.map(f64::from), pose.q.map(f64::from))
+        let p = [0, 1, 2].map(|i| f64::from(pose.origin[i]) + f64::from(pose.local[i]));
+        Self::new(truth, p, pose.q.map(f64::from))
     }
 
     /// The errors of estimate (`p`, `q` as w, x, y, z) against `truth`.

@@ -194,3 +194,54 @@ pub fn trajectory(path: &Path, title: &str, sets: &[(&str, &[ScanResult])]) -> P
     root.present()?;
     Ok(())
 }
+
+/// Translation error against scan index, one line per series, log scale,
+/// with the 10 m line (the kidnapping experiment).
+pub fn error_series(path: &Path, title: &str, series: &[(&str, Vec<f64>)]) -> PlotResult {
+    register_font();
+    let n = series
+        .iter()
+        .map(|(_, v)| v.len())
+        .max()
+        .unwrap_or(1)
+        .max(2);
+    let max = series
+        .iter()
+        .flat_map(|(_, v)| v.iter().copied())
+        .fold(20.0, f64::max)
+        * 1.5;
+    let root = BitMapBackend::new(path, (900, 500)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 20))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(60)
+        .build_cartesian_2d(1..n, (0.1..max).log_scale())?;
+    chart
+        .configure_mesh()
+        .x_desc("scan (4 Hz)")
+        .y_desc("translation error (m)")
+        .draw()?;
+    chart
+        .draw_series(LineSeries::new([(1, 10.0), (n, 10.0)], BLACK.mix(0.5)))?
+        .label("10 m")
+        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.mix(0.5)));
+    for (i, (name, v)) in series.iter().enumerate() {
+        let c = COLOURS[i % COLOURS.len()];
+        chart
+            .draw_series(LineSeries::new(
+                v.iter().enumerate().map(|(k, &e)| (k + 1, e.max(0.1))),
+                c.stroke_width(2),
+            ))?
+            .label(*name)
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
+    }
+    chart
+        .configure_series_labels()
+        .border_style(BLACK)
+        .background_style(WHITE.mix(0.8))
+        .draw()?;
+    root.present()?;
+    Ok(())
+}

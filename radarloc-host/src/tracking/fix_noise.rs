@@ -99,3 +99,73 @@ mod tests {
         assert!(calibrate(&many[..2]).is_none());
     }
 }
+
+/// One held-out sequence for [`tune`]: its int8 fixes, scan timestamps and
+/// exact odometry.
+#[derive(Clone, Debug)]
+pub struct HeldOut {
+    /// Sequence name (seeds its odometry noise).
+    pub name: String,
+    /// The int8 fixes, in time order.
+    pub fixes: Vec<ScanResult>,
+    /// Their scan timestamps.
+    pub timestamps: Vec<i64>,
+    /// The sequence's exact scan-to-scan odometry.
+    pub odometry: Vec<crate::dataset::oxford::OdometryRecord>,
+}
+
+/// Position and yaw inflation factors [`tune`] tries.
+pub const POSITION_FACTORS: [f32; 4] = [1.0, 1.5, 2.0, 3.0];
+/// See [`POSITION_FACTORS`].
+pub const YAW_FACTORS: [f32; 4] = [1.0, 3.0, 10.0, 30.0];
+
+/// The fix noise the filter should use: `base` (the per-scan robust σ)
+/// inflated by the factors that minimize the filtered mean error on
+/// `held_out` with `noise` odometry. A network's errors on consecutive
+/// scans are correlated (a stretch of road looks alike), so each fix
+/// carries less information than its per-scan σ says; the yaw of a fix
+/// even less, since odometry's heading is far better over a few seconds.
+/// Returns the noise and the factors chosen.
+pub fn tune(
+    held_out: &[HeldOut],
+    base: FixNoise,
+    noise: crate::tracking::odometry::OdometryNoise,
+    origin: [f32; 3],
+) -> Result<(FixNoise, [f32; 2]), radarloc_core::Error> {
+    use crate::tracking::run::{track, TrackConfig};
+    let mut best: Option<(f64, FixNoise, [f32; 2])> = None;
+    for &p in &POSITION_FACTORS {
+        for &y in &YAW_FACTORS {
+            let fix = FixNoise {
+                along_m: base.along_m * p,
+                across_m: base.across_m * p,
+                yaw_rad: base.yaw_rad * y,
+            };
+            let (mut sum, mut n) = (0.0, 0usize);
+            for h in held_out {
+                let cfg = TrackConfig {
+                    filter: radarloc_core::filter::FilterConfig::new(fix),
+                    noise,
+                    seed: seed_of(&h.name),
+                    origin,
+                };
+                let t = track(&h.fixes, &h.timestamps, &h.odometry, &cfg, None)?;
+                sum += t.filtered.iter().map(|r| r.translation_m).sum::<f64>();
+                n += t.filtered.len();
+            }
+            let mean = sum / n.max(1) as f64;
+            if best.as_ref().is_none_or(|b| mean < b.0) {
+                best = Some((mean, fix, [p, y]));
+            }
+        }
+    }
+    Ok(best.map_or((base, [1.0, 1.0]), |(_, f, k)| (f, k)))
+}
+
+/// 64-bit FNV-1a of a sequence name: its odometry-noise seed, the same in
+/// `pack` and `eval --filter`.
+pub fn seed_of(name: &str) -> u64 {
+    name.bytes().fold(0xcbf2_9ce4_8422_2325, |h, b| {
+        (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)
+    })
+}

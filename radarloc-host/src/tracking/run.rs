@@ -20,10 +20,13 @@ pub struct TrackConfig {
     pub noise: OdometryNoise,
     /// Seed of the odometry noise.
     pub seed: u64,
+    /// The model's map origin (its translation mean, m): fixes and the
+    /// filter state are relative to it.
+    pub origin: [f32; 3],
 }
 
 /// A sequence tracked.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Default)]
 pub struct Tracked {
     /// The filtered pose after each scan's update.
     pub filtered: Vec<ScanResult>,
@@ -35,17 +38,19 @@ pub struct Tracked {
     pub reinitializations: u32,
 }
 
-/// The core pose of an evaluated estimate (f64 → f32 is exact for the
-/// int8 core's own outputs).
-fn as_core_pose(r: &ScanResult) -> Pose {
+/// The core pose of an evaluated estimate, relative to `origin`.
+fn as_core_pose(r: &ScanResult, origin: [f32; 3]) -> Pose {
     let [w, x, y, z] = r.q.map(|v| v as f32);
     let q = nalgebra::UnitQuaternion::new_unchecked(nalgebra::Quaternion::new(w, x, y, z));
+    let local = [0, 1, 2].map(|i| (r.p[i] - f64::from(origin[i])) as f32);
     Pose {
         translation: nalgebra::Vector3::new(r.p[0] as f32, r.p[1] as f32, r.p[2] as f32),
         rotation: q,
         p_norm: [0.0; 3],
         log_q: [0.0; 3],
         q: [w, x, y, z],
+        local,
+        origin,
     }
 }
 
@@ -65,6 +70,7 @@ pub fn track(
     if let Some(p) = start {
         let deg = 1f32.to_radians();
         f.init(
+            cfg.origin,
             p,
             &[[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, deg * deg]],
         )?;
@@ -86,10 +92,11 @@ pub fn track(
                 f.predict(o, &cfg.noise.covariance(&inc))?;
             }
         }
-        let status = f.update(&as_core_pose(r))?;
+        let status = f.update(&as_core_pose(r, cfg.origin))?;
         let s = f.state();
         let q = s.rotation().into_inner();
-        let p = [s.pose.northing, s.pose.easting, s.down_m].map(f64::from);
+        let local = [s.pose.northing, s.pose.easting, s.down_m];
+        let p = [0, 1, 2].map(|i| f64::from(s.origin[i]) + f64::from(local[i]));
         out.filtered.push(ScanResult::new(
             r.truth,
             p,
@@ -102,13 +109,18 @@ pub fn track(
     Ok(out)
 }
 
-/// The true planar pose of `r` moved `offset_m` north and turned `yaw_deg`:
-/// the kidnapped start.
-pub fn kidnapped_start(r: &ScanResult, offset_m: f64, yaw_deg: f64) -> PlanarPose {
+/// The true planar pose of `r` moved `offset_m` north and turned
+/// `yaw_deg`, relative to `origin`: the kidnapped start.
+pub fn kidnapped_start(
+    r: &ScanResult,
+    origin: [f32; 3],
+    offset_m: f64,
+    yaw_deg: f64,
+) -> PlanarPose {
     let yaw = yaw_of(exp_quaternion(r.truth.log_q)) + yaw_deg.to_radians();
     PlanarPose {
-        northing: (r.truth.p[0] + offset_m) as f32,
-        easting: r.truth.p[1] as f32,
+        northing: (r.truth.p[0] + offset_m - f64::from(origin[0])) as f32,
+        easting: (r.truth.p[1] - f64::from(origin[1])) as f32,
         yaw: radarloc_core::filter::wrap_angle(yaw as f32),
     }
 }
@@ -131,4 +143,78 @@ pub fn stats(v: &[f64]) -> [f64; 3] {
     s.sort_by(f64::total_cmp);
     let q = |p: f64| s[((p * (s.len() - 1) as f64).round() as usize).min(s.len() - 1)];
     [v.iter().sum::<f64>() / v.len() as f64, q(0.5), q(0.95)]
+}
+
+/// One sequence's raw and filtered errors.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct FilterRow {
+    /// Sequence name (or "all").
+    pub sequence: String,
+    /// Scans.
+    pub scans: usize,
+    /// Raw fixes: mean, median, 95th percentile translation error (m).
+    pub raw_m: [f64; 3],
+    /// Filtered: mean, median, 95th percentile translation error (m).
+    pub filtered_m: [f64; 3],
+    /// Raw and filtered mean rotation error (°).
+    pub rotation_deg: [f64; 2],
+    /// Share of fixes rejected by the gate.
+    pub rejected_share: f64,
+    /// Re-initializations (not counting the first fix).
+    pub reinitializations: u32,
+    /// From the kidnapped start: scans until the error is below 10 m
+    /// (`None`: never).
+    pub kidnap_scans: Option<usize>,
+}
+
+impl FilterRow {
+    /// The row of `raw` fixes, their `tracked` filtering and the
+    /// `kidnapped` run's convergence.
+    pub fn of(
+        sequence: impl Into<String>,
+        raw: &[ScanResult],
+        tracked: &Tracked,
+        kidnap_scans: Option<usize>,
+    ) -> Self {
+        let t = |r: &[ScanResult]| r.iter().map(|x| x.translation_m).collect::<Vec<_>>();
+        let deg = |r: &[ScanResult]| {
+            r.iter().map(|x| x.rotation_deg).sum::<f64>() / r.len().max(1) as f64
+        };
+        Self {
+            sequence: sequence.into(),
+            scans: raw.len(),
+            raw_m: stats(&t(raw)),
+            filtered_m: stats(&t(&tracked.filtered)),
+            rotation_deg: [deg(raw), deg(&tracked.filtered)],
+            rejected_share: f64::from(tracked.rejected) / raw.len().max(1) as f64,
+            reinitializations: tracked.reinitializations,
+            kidnap_scans,
+        }
+    }
+}
+
+/// The filter table (markdown), one row per sequence and `all` (errors
+/// pooled over every scan; the slowest kidnapping recovery).
+pub fn filter_table(rows: &[FilterRow], all: &FilterRow) -> String {
+    let mut t = String::from(
+        "| sequence | scans | raw mean / median / p95 | filtered mean / median / p95 | rotation raw → filtered | rejected | re-inits | kidnapped: scans to < 10 m |\n\
+         | --- | --- | --- | --- | --- | --- | --- | --- |\n",
+    );
+    for r in rows.iter().chain(std::iter::once(all)) {
+        let [a, b, c] = r.raw_m;
+        let [d, e, f] = r.filtered_m;
+        let k = r
+            .kidnap_scans
+            .map_or_else(|| "never".to_string(), |n| n.to_string());
+        t.push_str(&format!(
+            "| {} | {} | {a:.2} / {b:.2} / {c:.2} m | {d:.2} / {e:.2} / {f:.2} m | {:.2}° → {:.2}° | {:.1} % | {} | {k} |\n",
+            r.sequence,
+            r.scans,
+            r.rotation_deg[0],
+            r.rotation_deg[1],
+            100.0 * r.rejected_share,
+            r.reinitializations,
+        ));
+    }
+    t
 }

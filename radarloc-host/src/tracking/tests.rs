@@ -74,6 +74,7 @@ fn config() -> TrackConfig {
         }),
         noise: OdometryNoise::WHEEL_GYRO,
         seed: 1,
+        origin: [0.0; 3],
     }
 }
 
@@ -94,10 +95,29 @@ fn filtering_a_noisy_drive_quarters_the_error_and_rejects_the_outliers() {
 #[test]
 fn a_kidnapped_start_reconverges_within_ten_scans() {
     let (raw, ts, odo) = drive();
-    let start = kidnapped_start(&raw[0], 200.0, 90.0);
+    let start = kidnapped_start(&raw[0], [0.0; 3], 200.0, 90.0);
     let t = track(&raw, &ts, &odo, &config(), Some(start)).unwrap();
     assert!(t.filtered[0].translation_m > 150.0);
     let n = scans_to_converge(&t.filtered, 10.0).unwrap();
     assert!(n <= 10, "{n}");
     assert!(t.reinitializations >= 1);
+}
+
+#[test]
+fn the_table_has_a_row_per_sequence_and_all() {
+    let (raw, ts, odo) = drive();
+    let t = track(&raw, &ts, &odo, &config(), None).unwrap();
+    let row = super::run::FilterRow::of("loop", &raw, &t, Some(4));
+    assert_eq!(row.scans, raw.len());
+    assert!(row.filtered_m[0] < row.raw_m[0]);
+    let all = super::run::FilterRow {
+        sequence: "all".into(),
+        ..row.clone()
+    };
+    let text = super::run::filter_table(&[row], &all);
+    assert_eq!(text.lines().count(), 4);
+    assert!(
+        text.contains("| loop | 800 |") && text.contains("| all | 800 |"),
+        "{text}"
+    );
 }

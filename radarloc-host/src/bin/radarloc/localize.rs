@@ -4,11 +4,16 @@
 use std::path::PathBuf;
 use std::time::Duration;
 
+use radarloc_core::filter::{FilterConfig, FixNoise};
 use radarloc_host::dataset::oxford::{RadarScan, Sequence, RADAR};
 use radarloc_host::eval::{eval_sequence, rows, table, ScanResult, SequenceResults};
 use radarloc_host::localize::StageTimes;
 use radarloc_host::pose::Target;
 use radarloc_host::tools::inspect::inspect;
+use radarloc_host::tracking::odometry::OdometryNoise;
+use radarloc_host::tracking::run::{
+    filter_table, kidnapped_start, scans_to_converge, track, FilterRow, TrackConfig, Tracked,
+};
 
 use crate::common::{
     at, create_dir, load_inputs, out, outln, progress, read, scans_with_sequences, AnyResult,
@@ -150,6 +155,49 @@ pub struct Eval {
     /// the sequence folders.
     #[arg(long, requires = "baseline_db")]
     baseline_inputs: Option<PathBuf>,
+    /// Also run the core's pose filter over the int8 fixes with noisy
+    /// odometry (needs --model and each sequence's gt/radar_odometry.csv):
+    /// raw and filtered errors, rejections, and the recovery from a
+    /// kidnapped start (`tracking`).
+    #[arg(long, requires = "model")]
+    filter: bool,
+    /// The odometry noise model (none, wheel-gyro, radar).
+    #[arg(long, default_value = "wheel-gyro", value_parser = clap::builder::PossibleValuesParser::new(OdometryNoise::PRESETS))]
+    odometry_noise: String,
+    /// Fix noise (along m, across m, yaw °) if the blob has none calibrated.
+    #[arg(long, num_args = 3, value_names = ["ALONG_M", "ACROSS_M", "YAW_DEG"])]
+    fix_noise: Option<Vec<f32>>,
+    /// The kidnapped start: this far north of the first scan's true pose (m) ...
+    #[arg(long, default_value_t = 200.0)]
+    kidnap_m: f64,
+    /// ... and turned by this much (°).
+    #[arg(long, default_value_t = 90.0)]
+    kidnap_deg: f64,
+}
+
+impl Eval {
+    /// The filter configuration: the blob's calibrated fix noise, or --fix-noise.
+    fn track_config(&self, blob: &[u8]) -> AnyResult<TrackConfig> {
+        let model = radarloc_core::Model::open(blob)?;
+        let noise = match (&self.fix_noise, model.fix_noise()) {
+            (Some(v), _) => FixNoise {
+                along_m: v[0],
+                across_m: v[1],
+                yaw_rad: v[2].to_radians(),
+            },
+            (None, Some(n)) => n,
+            (None, None) => return Err(
+                "the blob has no calibrated fix noise (pack --fix-noise-data): give --fix-noise"
+                    .into(),
+            ),
+        };
+        Ok(TrackConfig {
+            filter: FilterConfig::new(noise),
+            noise: OdometryNoise::preset(&self.odometry_noise).ok_or("unknown odometry noise")?,
+            seed: 0,
+            origin: model.blob().header.translation_mean,
+        })
+    }
 }
 
 impl Eval {
@@ -185,6 +233,13 @@ impl Eval {
                 .collect::<AnyResult<Vec<_>>>()?;
             Some(radarloc_host::eval::baseline::NearestNeighbour::new(&db))
         };
+        let track_cfg = match (&blob, self.filter) {
+            (Some(b), true) => Some(self.track_config(b)?),
+            _ => None,
+        };
+        let mut filter_rows = Vec::new();
+        let (mut pooled_raw, mut pooled_filtered) = (Vec::new(), Tracked::default());
+        let mut slowest_kidnap = Some(0);
         let mut results = Vec::new();
         for name in &self.seqs {
             let seq = Sequence::open(&self.data.join(name), RADAR)?;
@@ -211,10 +266,72 @@ impl Eval {
                     &r.sets(),
                 )?;
             }
+            if let (Some(cfg), Some(raw)) = (&track_cfg, &r.int8) {
+                let odo = seq
+                    .odometry()
+                    .ok_or_else(|| format!("{name}: no gt/radar_odometry.csv for --filter"))?;
+                let ts: Vec<i64> = seq.scan_timestamps().collect();
+                // One noise draw per sequence, reproducible from its name.
+                let cfg = TrackConfig {
+                    seed: radarloc_host::tracking::fix_noise::seed_of(name),
+                    ..*cfg
+                };
+                let tracked = track(raw, &ts, odo, &cfg, None)?;
+                let start = raw
+                    .first()
+                    .map(|r| kidnapped_start(r, cfg.origin, self.kidnap_m, self.kidnap_deg));
+                let kidnapped = track(raw, &ts, odo, &cfg, start)?;
+                let k = scans_to_converge(&kidnapped.filtered, 10.0);
+                slowest_kidnap = slowest_kidnap.zip(k).map(|(a, b)| a.max(b));
+                filter_rows.push(FilterRow::of(name.clone(), raw, &tracked, k));
+                if let Some(dir) = &self.out {
+                    radarloc_host::eval::plots::trajectory(
+                        &dir.join(format!("filter-{name}.png")),
+                        &format!(
+                            "{name}: int8 fixes and the filtered track ({})",
+                            self.odometry_noise
+                        ),
+                        &[("int8 fixes", raw), ("filtered", &tracked.filtered)],
+                    )?;
+                    let first = |v: &[ScanResult]| {
+                        v.iter()
+                            .take(120)
+                            .map(|x| x.translation_m)
+                            .collect::<Vec<_>>()
+                    };
+                    radarloc_host::eval::plots::error_series(
+                        &dir.join(format!("kidnap-{name}.png")),
+                        &format!(
+                            "{name}: error after a start {} m and {}° off",
+                            self.kidnap_m, self.kidnap_deg
+                        ),
+                        &[
+                            ("int8 fixes", first(raw)),
+                            ("filtered, kidnapped start", first(&kidnapped.filtered)),
+                        ],
+                    )?;
+                }
+                pooled_raw.extend_from_slice(raw);
+                pooled_filtered.filtered.extend(tracked.filtered);
+                pooled_filtered.rejected += tracked.rejected;
+                pooled_filtered.reinitializations += tracked.reinitializations;
+            }
             results.push((name.clone(), r));
         }
         let rows = rows(&results);
         out!("{}", table(&rows))?;
+        let filter_all = (!filter_rows.is_empty())
+            .then(|| FilterRow::of("all", &pooled_raw, &pooled_filtered, slowest_kidnap));
+        if let Some(all) = &filter_all {
+            outln!(
+                "\npose filter ({} odometry, gate χ²₃ 99 %, fix noise along {:.2} m, across {:.2} m, yaw {:.2}°):",
+                self.odometry_noise,
+                track_cfg.map_or(0.0, |c| c.filter.fix_noise.along_m),
+                track_cfg.map_or(0.0, |c| c.filter.fix_noise.across_m),
+                track_cfg.map_or(0.0, |c| c.filter.fix_noise.yaw_rad.to_degrees()),
+            )?;
+            out!("{}", filter_table(&filter_rows, all))?;
+        }
         let cost = nn.as_ref().map(|db| db.cost());
         if let Some(c) = cost {
             let i = inspect(&cfg);
@@ -235,7 +352,11 @@ impl Eval {
                 all.extend(r);
             }
             radarloc_host::eval::plots::error_cdfs(&dir.join("error-cdf.png"), &all.sets())?;
-            let summary = serde_json::json!({"rows": rows, "nn_baseline_cost": cost});
+            let summary = serde_json::json!({
+                "rows": rows,
+                "nn_baseline_cost": cost,
+                "filter": filter_all.map(|all| serde_json::json!({"rows": filter_rows, "all": all})),
+            });
             std::fs::write(
                 dir.join("results.json"),
                 serde_json::to_string_pretty(&summary)?,

@@ -128,6 +128,11 @@ pub struct Pack {
     /// same function as `--weights`): `quant-error`'s layer-by-layer reference.
     #[arg(long)]
     equalized_weights: Option<PathBuf>,
+    /// Held-out sequence folders (with ground truth; the validation
+    /// traversal, never a test one) to calibrate the fix noise the pose
+    /// filter uses on, stored in the blob (`tracking::fix_noise`).
+    #[arg(long, num_args = 1..)]
+    fix_noise_data: Vec<PathBuf>,
     /// Output blob.
     #[arg(long)]
     out: PathBuf,
@@ -158,7 +163,19 @@ impl Pack {
         for (group, n, k) in &packed.equalization.groups {
             eprintln!("equalized group {group}: {n} channels stretched, geometric mean ×{k:.2}");
         }
-        let blob = write_blob(&packed.quant)?;
+        let mut quant = packed.quant;
+        if !self.fix_noise_data.is_empty() {
+            let noise = calibrate_fix_noise(&write_blob(&quant)?, &self.fix_noise_data)?;
+            eprintln!(
+                "fix noise on {} held-out sequence(s): along {:.2} m, across {:.2} m, yaw {:.3}°",
+                self.fix_noise_data.len(),
+                noise.along_m,
+                noise.across_m,
+                noise.yaw_rad.to_degrees()
+            );
+            quant.fix_noise = [noise.along_m, noise.across_m, noise.yaw_rad];
+        }
+        let blob = write_blob(&quant)?;
         write(&self.out, &blob)?;
         if let Some(path) = &self.equalized_weights {
             packed.float.weights().save(path).map_err(at(path))?;
@@ -176,6 +193,57 @@ impl Pack {
         )?;
         Ok(())
     }
+}
+
+/// The int8 model of `blob` on every scan of `dirs`: its robust fix noise,
+/// inflated by the factors the filter does best with there
+/// (`tracking::fix_noise::tune`, wheel-gyro odometry).
+fn calibrate_fix_noise(
+    blob: &[u8],
+    dirs: &[PathBuf],
+) -> AnyResult<radarloc_core::filter::FixNoise> {
+    use radarloc_host::tracking::fix_noise::{calibrate, tune, HeldOut};
+    let mut loc = radarloc_host::localize::open(blob)?;
+    let origin = radarloc_core::Model::open(blob)?
+        .blob()
+        .header
+        .translation_mean;
+    let mut held_out = Vec::new();
+    for dir in dirs {
+        let seq = radarloc_host::dataset::oxford::Sequence::open(dir, RADAR).map_err(at(dir))?;
+        let bar = progress(seq.len());
+        let r =
+            radarloc_host::eval::eval_sequence(None, Some(&mut loc), None, &seq, &|| bar.inc(1))?;
+        bar.finish_and_clear();
+        held_out.push(HeldOut {
+            name: seq.name(),
+            fixes: r.int8.unwrap_or_default(),
+            timestamps: seq.scan_timestamps().collect(),
+            odometry: seq.odometry().map(<[_]>::to_vec).unwrap_or_default(),
+        });
+    }
+    let all: Vec<_> = held_out
+        .iter()
+        .flat_map(|h| h.fixes.iter().copied())
+        .collect();
+    let base = calibrate(&all).ok_or("fewer than 3 scans to calibrate the fix noise on")?;
+    eprintln!(
+        "per-scan fix σ: along {:.2} m, across {:.2} m, yaw {:.3}°",
+        base.along_m,
+        base.across_m,
+        base.yaw_rad.to_degrees()
+    );
+    if held_out.iter().any(|h| h.odometry.is_empty()) {
+        return Ok(base);
+    }
+    let (noise, [p, y]) = tune(
+        &held_out,
+        base,
+        radarloc_host::tracking::odometry::OdometryNoise::WHEEL_GYRO,
+        origin,
+    )?;
+    eprintln!("filter-tuned inflation: position ×{p}, yaw ×{y}");
+    Ok(noise)
 }
 
 #[derive(clap::Args, Debug)]
