@@ -41,6 +41,7 @@ for board in "cortex-m4 mps2-an386" "cortex-m7 mps2-an500"; do
   run_on "$1" "$2" "$elf/conformance" | tee "target/conformance-$2.log"
   grep -q '^PASS$' "target/conformance-$2.log"
   grep -q '^cost data-independent=yes$' "target/conformance-$2.log"
+  grep -q '^cost filter predict+update=[0-9]' "target/conformance-$2.log"
 done
 cargo build --release --example conformance --no-default-features --target thumbv8m.main-none-eabihf
 echo "== conformance on mps2-an505 (cortex-m33, portable kernels)"
@@ -79,6 +80,9 @@ done
 total=$(stage $m4 total)
 ratio() { awk -v n="$total" -v f="$1" 'BEGIN { printf "%.2f", n / (f * 1e3) / 250 }'; }
 echo "| budget (4 Hz radar) | | | | 250.0 ($(ratio 168)× the budget) | 250.0 ($(ratio 480)× the budget) |"
+filt() { sed -n 's/^cost filter predict+update=\([0-9]*\)/\1/p' "$1"; }
+a=$(filt $m4); b=$(filt $m7); c=$(filt $m33)
+echo "| pose filter (one predict + update) | $a | $b | $c | $(ms "$a" 168) | $(ms "$b" 480) |"
 echo
 p=$elf/no_panic
 c=$elf/conformance

@@ -1,5 +1,5 @@
 //! `include/radarloc.h` is exactly what cbindgen makes of
-//! `radarloc-core/src/capi.rs` with `cbindgen.toml`.
+//! `radarloc-core/src/capi/{mod,filter}.rs` with `cbindgen.toml`.
 //! Regenerate with `RADARLOC_BLESS=1 cargo test -p radarloc-capi --test header`.
 
 use std::path::Path;
@@ -11,7 +11,8 @@ fn header_is_current() {
     let mut generated = Vec::new();
     cbindgen::Builder::new()
         .with_config(config)
-        .with_src(dir.join("../radarloc-core/src/capi.rs"))
+        .with_src(dir.join("../radarloc-core/src/capi/mod.rs"))
+        .with_src(dir.join("../radarloc-core/src/capi/filter.rs"))
         .generate()
         .expect("cbindgen")
         .write(&mut generated);

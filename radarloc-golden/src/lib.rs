@@ -16,7 +16,7 @@
 //! | bytes | field |
 //! | --- | --- |
 //! | 4 | magic `RLSC` |
-//! | 2 | version (1) |
+//! | 2 | version (2) |
 //! | 2 | scans `S` |
 //! | 2 | azimuths `A` per scan |
 //! | 2 | range bins `R` of a full row |
@@ -29,12 +29,20 @@
 //! | bytes | field |
 //! | --- | --- |
 //! | 4 | magic `RLGV` |
-//! | 2 | version (1) |
+//! | 2 | version (2) |
 //! | 2 | scans `S` |
 //! | 2 | ops `N` per scan |
 //! | 2 | reserved (0) |
 //! | 4 | the blob's own CRC-32 (its last 4 bytes: the CRC of everything before them) |
-//! | `S·(4·N + 4·16)` | per scan: `N` layer CRC-32s (int8 bytes, or f32 LE bytes of a last layer), then 16 f32 bit patterns: p_norm (3), log q (3), translation (3), q as w, x, y, z (4), and 3 zero words |
+//! | `S·(4·N + 4·16)` | per scan: `N` layer CRC-32s (int8 bytes, or f32 LE bytes of a last layer), then 16 words: the f32 bit patterns of p_norm (3), log q (3), translation (3), q as w, x, y, z (4); the pose filter's digest and status word after this scan (below); a zero word |
+//!
+//! The pose filter (version 2): one `radarloc_core::filter::PoseFilter`
+//! runs over the scans in order, configured with the blob's calibrated fix
+//! noise (or [`FILTER_FALLBACK_NOISE`] if it has none): before every scan
+//! but the first it predicts by [`FILTER_ODOMETRY`] with covariance
+//! [`FILTER_Q`], then it updates with the scan's pose. Word 13 is
+//! [`filter_digest`] of its 17 state words (`PoseFilter::bits`), word 14
+//! the status word among them (status | consecutive rejections << 16).
 #![no_std]
 #![warn(missing_docs)]
 #![cfg_attr(
@@ -52,7 +60,36 @@ pub const SCANS_MAGIC: [u8; 4] = *b"RLSC";
 /// Magic of `golden.bin`.
 pub const GOLDEN_MAGIC: [u8; 4] = *b"RLGV";
 /// Version of both files.
-pub const VERSION: u16 = 1;
+pub const VERSION: u16 = 2;
+/// The odometry between golden scans: forward m, right m, yaw rad.
+pub const FILTER_ODOMETRY: [f32; 3] = [0.4, 0.01, 0.002];
+/// Its covariance, row-major.
+pub const FILTER_Q: [f32; 9] = [1e-3, 0.0, 0.0, 0.0, 1e-3, 0.0, 0.0, 0.0, 1e-6];
+/// Fix noise (along m, across m, yaw rad) for a blob without one.
+pub const FILTER_FALLBACK_NOISE: [f32; 3] = [4.0, 2.0, 0.02];
+/// Pose word holding the filter digest.
+pub const FILTER_DIGEST_WORD: usize = 13;
+/// Pose word holding the filter status word.
+pub const FILTER_STATUS_WORD: usize = 14;
+
+/// CRC-32 (zlib's) of `words` as little-endian bytes: the filter state's
+/// digest.
+pub fn filter_digest(words: &[u32]) -> u32 {
+    let mut crc = 0xFFFF_FFFFu32;
+    for w in words {
+        for b in w.to_le_bytes() {
+            crc ^= u32::from(b);
+            for _ in 0..8 {
+                crc = if crc & 1 != 0 {
+                    (crc >> 1) ^ 0xEDB8_8320
+                } else {
+                    crc >> 1
+                };
+            }
+        }
+    }
+    !crc
+}
 /// Bytes of either file's header.
 pub const HEADER_BYTES: usize = 16;
 /// Meta bytes before the power of a row: i64 timestamp, u16 encoder, u8 valid.
@@ -256,7 +293,14 @@ mod tests {
         assert_eq!(g.pose_word(0, 0), Some(1));
         assert_eq!(g.layer(0, 3), None);
         assert_eq!(g.pose_word(0, POSE_WORDS), None);
-        golden[4] = 2;
+        golden[4] = 1;
         assert_eq!(Golden::parse(&golden).unwrap_err(), VectorError::Header);
+    }
+
+    #[test]
+    fn filter_digest_is_zlibs_crc32() {
+        // CRC-32 of the bytes "1234" (0x34333231 LE) is 0x9BE3E0A3.
+        assert_eq!(filter_digest(&[0x3433_3231]), 0x9BE3_E0A3);
+        assert_eq!(filter_digest(&[]), 0);
     }
 }

@@ -6,6 +6,7 @@
  */
 #include "radarloc.h"
 
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -56,7 +57,7 @@ static radarloc_status init(const uint8_t *blob, size_t len) {
 /* Pushes scan `sc` of scans.bin row by row into `c` (rows cut after the
  * stored bins, zero-padded like a DMA buffer) and checks the pose bits
  * against golden.bin. */
-static void run_scan(radarloc_context *c, const uint8_t *scans, const uint8_t *golden, uint32_t sc) {
+static radarloc_pose run_scan(radarloc_context *c, const uint8_t *scans, const uint8_t *golden, uint32_t sc) {
   uint32_t azimuths = u16_at(scans, 8), stored = u16_at(scans, 12), ops = u16_at(golden, 8);
   size_t cut = 11 + stored;
   radarloc_pose pose;
@@ -81,6 +82,31 @@ static void run_scan(radarloc_context *c, const uint8_t *scans, const uint8_t *g
   CHECK(pose.nominal_turn, "scan %u: turn not nominal", sc);
   printf("scan %u: pose bit-identical to the host (p = %.3f %.3f %.3f)\n", sc, pose.translation[0],
          pose.translation[1], pose.translation[2]);
+  return pose;
+}
+
+/* CRC-32 (zlib's) of 32-bit words as little-endian bytes: radarloc-golden's filter digest. */
+static uint32_t digest(const uint32_t *words, size_t n) {
+  uint32_t crc = 0xFFFFFFFFu;
+  for (size_t i = 0; i < n; i++) {
+    for (int b = 0; b < 4; b++) {
+      crc ^= (words[i] >> (8 * b)) & 0xFFu;
+      for (int k = 0; k < 8; k++) crc = (crc & 1u) ? (crc >> 1) ^ 0xEDB88320u : crc >> 1;
+    }
+  }
+  return ~crc;
+}
+
+/* The filter state's 17 words, in PoseFilter::bits order. */
+static uint32_t filter_digest(const radarloc_filter_state *st, uint32_t *status_word) {
+  uint32_t w[17];
+  for (int i = 0; i < 3; i++) w[i] = bits(st->pose[i]);
+  for (int i = 0; i < 9; i++) w[3 + i] = bits(st->covariance[i]);
+  for (int i = 0; i < 3; i++) w[12 + i] = bits(st->down_roll_pitch[i]);
+  w[15] = (uint32_t)st->status | (uint32_t)st->consecutive_rejections << 16;
+  w[16] = st->rejected;
+  *status_word = w[15];
+  return digest(w, 17);
 }
 
 int main(int argc, char **argv) {
@@ -128,8 +154,46 @@ int main(int argc, char **argv) {
   size_t cut = 11 + stored;
   CHECK(scans_len == 16 + (size_t)count * azimuths * cut, "scans.bin length");
   CHECK(u16_at(golden, 6) == count && golden_len == 16 + (size_t)count * 4 * (ops + 16), "golden.bin length");
+  /* The pose filter: bad input gets its code, then the golden run (the
+   * golden odometry between scans) gives the host's state digest. */
+  static radarloc_filter filter;
+  radarloc_filter_config fcfg;
+  radarloc_filter_state fst;
+  CHECK(radarloc_filter_get_state(&filter, &fst) == RADARLOC_ERROR_NOT_INITIALIZED, "fresh filter");
+  CHECK(radarloc_filter_config_from_blob(damaged, blob_len, &fcfg) == RADARLOC_ERROR_BLOB_CORRUPT, "config of a damaged blob");
+  s = radarloc_filter_config_from_blob(blob, blob_len, &fcfg);
+  if (s == RADARLOC_ERROR_NOT_CALIBRATED) {
+    fcfg = (radarloc_filter_config){4.0f, 2.0f, 0.02f, 11.345f, 5, 50.0f}; /* FILTER_FALLBACK_NOISE */
+  } else {
+    CHECK(s == RADARLOC_OK, "filter config: %s", radarloc_status_name(s));
+  }
+  radarloc_filter_config bad = fcfg;
+  bad.gate_chi2 = -1.0f;
+  CHECK(radarloc_filter_init(&filter, &bad) == RADARLOC_ERROR_FILTER_INPUT, "negative gate");
+  CHECK(radarloc_filter_init(&filter, NULL) == RADARLOC_ERROR_NULL, "NULL config");
+  CHECK(radarloc_filter_init(&filter, &fcfg) == RADARLOC_OK, "filter init");
+  const float q[9] = {1e-3f, 0, 0, 0, 1e-3f, 0, 0, 0, 1e-6f}; /* FILTER_Q */
+  CHECK(radarloc_filter_predict(&filter, NAN, 0, 0, q) == RADARLOC_ERROR_FILTER_INPUT, "NaN odometry");
+  CHECK(radarloc_filter_predict(&filter, 0.4f, 0, 0, NULL) == RADARLOC_ERROR_NULL, "NULL covariance");
+  const float neg[9] = {-1.0f, 0, 0, 0, 1, 0, 0, 0, 1};
+  CHECK(radarloc_filter_predict(&filter, 0.4f, 0, 0, neg) == RADARLOC_ERROR_FILTER_INPUT, "negative variance");
+  CHECK(radarloc_filter_update(&filter, NULL) == RADARLOC_ERROR_NULL, "NULL pose");
   for (uint32_t sc = 0; sc < count; sc++) {
-    run_scan(&ctx, scans, golden, sc);
+    radarloc_pose p = run_scan(&ctx, scans, golden, sc);
+    if (sc > 0) {
+      s = radarloc_filter_predict(&filter, 0.4f, 0.01f, 0.002f, q); /* FILTER_ODOMETRY */
+      CHECK(s == RADARLOC_OK, "predict: %s", radarloc_status_name(s));
+    }
+    s = radarloc_filter_update(&filter, &p);
+    CHECK(s == RADARLOC_OK, "update: %s", radarloc_status_name(s));
+    CHECK(radarloc_filter_get_state(&filter, &fst) == RADARLOC_OK, "state");
+    uint32_t status_word, d = filter_digest(&fst, &status_word);
+    size_t w = 16 + (size_t)sc * 4 * (ops + 16) + 4 * ((size_t)ops + 13);
+    CHECK(d == u32_at(golden, w) && status_word == u32_at(golden, w + 4),
+          "scan %u: filter digest %08x status %08x, host %08x %08x", sc, d, status_word, u32_at(golden, w),
+          u32_at(golden, w + 4));
+    printf("scan %u: filter state bit-identical to the host (status %u, %u fixes, %u rejected)\n", sc, fst.status,
+           fst.fixes, fst.rejected);
   }
   CHECK(radarloc_reset(&ctx) == RADARLOC_OK, "reset");
   CHECK(radarloc_get_pose(&ctx, &pose) == RADARLOC_ERROR_NO_POSE, "after reset");

@@ -129,7 +129,8 @@ pub fn sanitize(a: &Mat3) -> Option<Mat3> {
     let sd = d.map(libm::sqrtf);
     let [[_, a01, a02], [a10, _, a12], [a20, a21, _]] = *a;
     // Half of each in two steps: no overflow for entries near f32::MAX.
-    let off = |x: f32, y: f32, s: f32| (x * 0.5 + y * 0.5).clamp(-s, s);
+    // max/min, not clamp: clamp asserts its bounds are ordered, a panic path.
+    let off = |x: f32, y: f32, s: f32| (x * 0.5 + y * 0.5).max(-s).min(s);
     let [s0, s1, s2] = sd;
     let m01 = off(a01, a10, s0 * s1);
     let m02 = off(a02, a20, s0 * s2);

@@ -71,6 +71,9 @@ pub struct GoldenScan {
     pub layers: Vec<u32>,
     /// The pose as the core computes it.
     pub pose: Pose,
+    /// The pose filter after this scan: its digest and status word
+    /// (`radarloc_golden::filter_digest`).
+    pub filter: [u32; 2],
 }
 
 impl GoldenScan {
@@ -80,6 +83,8 @@ impl GoldenScan {
         for (slot, bits) in w.iter_mut().zip(self.pose.bits()) {
             *slot = bits;
         }
+        w[radarloc_golden::FILTER_DIGEST_WORD] = self.filter[0];
+        w[radarloc_golden::FILTER_STATUS_WORD] = self.filter[1];
         w
     }
 }
@@ -146,7 +151,11 @@ fn core_vectors(
         })?;
     }
     let pose = pose.ok_or(GoldenError::Incomplete(index))?;
-    Ok(GoldenScan { layers, pose })
+    Ok(GoldenScan {
+        layers,
+        pose,
+        filter: [0; 2],
+    })
 }
 
 /// Vectors for `scans` under `blob`: the core (rows pushed one at a time)
@@ -175,6 +184,7 @@ pub fn make(blob: &[u8], scans: &[RadarScan]) -> Result<Golden, GoldenError> {
         rows: Vec::new(),
         scans: Vec::new(),
     };
+    let mut filter = golden_filter(core.as_ref())?;
     for (index, full) in scans.iter().enumerate() {
         let scan = cut(full, stored_bins)?;
         let image = model_input(&cfg, &scan)?;
@@ -187,7 +197,8 @@ pub fn make(blob: &[u8], scans: &[RadarScan]) -> Result<Golden, GoldenError> {
         let Some(core) = core else {
             return Err(GoldenError::Preset(cfg.name.into()));
         };
-        let expected = core_vectors(core, lut, &scan, index)?;
+        let mut expected = core_vectors(core, lut, &scan, index)?;
+        expected.filter = filter_step(&mut filter, index, &expected.pose)?;
         let mut reference_layers = Vec::new();
         reference.forward_with(&image, &mut |_, _, out| {
             reference_layers.push(out.checksum());
@@ -206,6 +217,40 @@ pub fn make(blob: &[u8], scans: &[RadarScan]) -> Result<Golden, GoldenError> {
         golden.scans.push(expected);
     }
     Ok(golden)
+}
+
+/// The golden run's pose filter: the blob's fix noise, or the fallback.
+fn golden_filter(
+    model: Option<&Model<'_, '_>>,
+) -> Result<radarloc_core::filter::PoseFilter, radarloc_core::Error> {
+    use radarloc_core::filter::{FilterConfig, FixNoise, PoseFilter};
+    let [along_m, across_m, yaw_rad] = radarloc_golden::FILTER_FALLBACK_NOISE;
+    let noise = model.and_then(Model::fix_noise).unwrap_or(FixNoise {
+        along_m,
+        across_m,
+        yaw_rad,
+    });
+    PoseFilter::new(FilterConfig::new(noise))
+}
+
+/// One golden scan's filter step (the fixed odometry before every scan
+/// but the first, then the pose): the digest and status word.
+pub fn filter_step(
+    filter: &mut radarloc_core::filter::PoseFilter,
+    index: usize,
+    pose: &Pose,
+) -> Result<[u32; 2], radarloc_core::Error> {
+    let [dx_m, dy_m, dyaw_rad] = radarloc_golden::FILTER_ODOMETRY;
+    let [a, b, c, d, e, f, g, h, i] = radarloc_golden::FILTER_Q;
+    let odometry = radarloc_core::filter::Odometry {
+        dx_m,
+        dy_m,
+        dyaw_rad,
+    };
+    let q = [[a, b, c], [d, e, f], [g, h, i]];
+    filter.step((index > 0).then_some((odometry, &q)), pose)?;
+    let bits = filter.bits();
+    Ok([radarloc_golden::filter_digest(&bits), bits[15]])
 }
 
 impl Golden {

@@ -4,9 +4,11 @@
 //!    time through `Interpreter::push_row_with` (polar → Cartesian →
 //!    inference → pose); every op's output CRC-32 and the pose bits must
 //!    equal the host's golden vectors. A mismatch names the first diverging
-//!    layer.
+//!    layer. The pose filter runs over the poses (golden odometry between
+//!    scans) and its state digest must equal the host's after every scan.
 //! 2. Cost: the same chain again, timed per stage with the CMSDK timer
-//!    (conversion, attention, encoder, head), and the stack high-water mark.
+//!    (conversion, attention, encoder, head), one filter predict + update,
+//!    and the stack high-water mark.
 //!
 //! Exit status (semihosting) 0 on pass. Run by `scripts/firmware.sh`.
 #![no_std]
@@ -17,6 +19,7 @@ use core::ptr::addr_of_mut;
 use cortex_m_rt::entry;
 use cortex_m_semihosting::{debug, hprintln};
 use radarloc_core::blob::{crc32, Crc32};
+use radarloc_core::filter::{FilterConfig, FixNoise, Odometry, PoseFilter};
 use radarloc_core::interpreter::{Interpreter, Model};
 use radarloc_core::model::{Stage, MICRO_ARENA_BYTES};
 use radarloc_core::polar::{builtin, stream_row_buffer_len, Progress, StreamingConverter};
@@ -29,6 +32,32 @@ const GEOMETRY: ScanGeometry = ScanGeometry::CTS350X;
 const ROW_BYTES: usize = GEOMETRY.row_bytes();
 const PIXELS: usize = 64 * 64;
 const MAX_SCANS: usize = 8;
+
+/// The golden run's filter (radarloc-golden's constants).
+fn golden_filter(model: &Model<'_, '_>) -> PoseFilter {
+    let [along_m, across_m, yaw_rad] = radarloc_golden::FILTER_FALLBACK_NOISE;
+    let noise = model.fix_noise().unwrap_or(FixNoise {
+        along_m,
+        across_m,
+        yaw_rad,
+    });
+    PoseFilter::new(FilterConfig::new(noise))
+        .unwrap_or_else(|e| fail(format_args!("filter: {e:?}")))
+}
+
+/// The golden odometry step and its covariance.
+fn golden_odometry() -> (Odometry, [[f32; 3]; 3]) {
+    let [dx_m, dy_m, dyaw_rad] = radarloc_golden::FILTER_ODOMETRY;
+    let [a, b, c, d, e, f, g, h, i] = radarloc_golden::FILTER_Q;
+    (
+        Odometry {
+            dx_m,
+            dy_m,
+            dyaw_rad,
+        },
+        [[a, b, c], [d, e, f], [g, h, i]],
+    )
+}
 
 static mut ARENA: [i8; MICRO_ARENA_BYTES] = [0; MICRO_ARENA_BYTES];
 static mut ROWS: [u8; stream_row_buffer_len(&GEOMETRY)] = [0; stream_row_buffer_len(&GEOMETRY)];
@@ -135,6 +164,8 @@ fn main() -> ! {
     );
 
     // 1. Conformance through the push API.
+    let mut filter = golden_filter(&model);
+    let (odometry, q) = golden_odometry();
     for s in 0..scans.count {
         conv.reset();
         let mut diverged: Option<(usize, u32, u32)> = None;
@@ -180,11 +211,27 @@ fn main() -> ! {
                 ));
             }
         }
+        filter
+            .step((s > 0).then_some((odometry, &q)), &pose)
+            .unwrap_or_else(|e| fail(format_args!("scan {s}: filter: {e:?}")));
+        let bits = filter.bits();
+        let got = [radarloc_golden::filter_digest(&bits), bits[15]];
+        let want = [
+            golden.pose_word(s, radarloc_golden::FILTER_DIGEST_WORD),
+            golden.pose_word(s, radarloc_golden::FILTER_STATUS_WORD),
+        ];
+        if want != [Some(got[0]), Some(got[1])] {
+            fail(format_args!(
+                "scan {s}: filter digest/status {:08x?}, host {:08x?}",
+                got, want
+            ));
+        }
         hprintln!(
-            "scan {}: {} layers and the pose bit-identical (p = {:?})",
+            "scan {}: {} layers, the pose and the filter state bit-identical (p = {:?}, filter status {})",
             s,
             ops,
-            pose.translation.as_slice()
+            pose.translation.as_slice(),
+            bits[15] & 0xff
         );
     }
 
@@ -234,6 +281,16 @@ fn main() -> ! {
         }
         *cost = stage_instructions;
     }
+    // One filter predict + update (the last scan's pose, a tracking filter).
+    let pose = net
+        .run_image(conv.image())
+        .unwrap_or_else(|e| fail(format_args!("filter cost: {e:?}")));
+    let t0 = timer.now();
+    let stepped = filter.step(Some((odometry, &q)), &pose);
+    let filter_instructions = instructions(u64::from(Timer::ticks(t0, timer.now())));
+    if let Err(e) = stepped {
+        fail(format_args!("filter cost: {e:?}"));
+    }
     let stack_bytes = stack::high_water();
     let costs = &costs[..scans.count];
     for (s, n) in costs.iter().enumerate() {
@@ -253,6 +310,7 @@ fn main() -> ! {
     }
     let same = costs.iter().all(|c| *c == costs[0]);
     hprintln!("cost data-independent={}", if same { "yes" } else { "no" });
+    hprintln!("cost filter predict+update={}", filter_instructions);
     hprintln!("stack high-water={} bytes", stack_bytes);
     hprintln!("PASS");
     debug::exit(debug::EXIT_SUCCESS);

@@ -12,7 +12,9 @@
 #![no_main]
 
 use core::hint::black_box;
+
 use core::ptr::{addr_of_mut, write_volatile};
+use radarloc_core::filter::{FilterConfig, FixNoise, Odometry, PoseFilter};
 
 use cortex_m_rt::entry;
 use radarloc_core::interpreter::{Interpreter, Model};
@@ -81,13 +83,29 @@ fn main() -> ! {
         report(3);
         radarloc_firmware::halt()
     };
+    let noise = model.fix_noise().unwrap_or(FixNoise {
+        along_m: 4.0,
+        across_m: 2.0,
+        yaw_rad: 0.02,
+    });
+    let Ok(mut filter) = PoseFilter::new(FilterConfig::new(noise)) else {
+        report(5);
+        radarloc_firmware::halt()
+    };
     loop {
         // SAFETY: the DMA buffer is only read here, between transfers.
         let raw: &[u8] = black_box(unsafe { &*addr_of_mut!(DMA_ROW) });
         let pushed = AzimuthRow::parse(raw, &GEOMETRY).and_then(|row| net.push_row(&mut conv, row));
         match pushed {
             Ok(Some(pose)) => {
-                let [x, y, z] = [pose.translation.x, pose.translation.y, pose.translation.z];
+                // Odometry from the vehicle bus (opaque to the optimizer).
+                let odometry: Odometry = black_box(Odometry::default());
+                let q = black_box([[1e-3f32; 3]; 3]);
+                if filter.step(Some((odometry, &q)), &pose).is_err() {
+                    report(6);
+                }
+                let s = filter.state();
+                let [x, y, z] = [s.pose.northing, s.pose.easting, s.down_m];
                 let [w, qx, qy, qz] = pose.q;
                 // SAFETY: single-threaded program; see `report`.
                 unsafe { write_volatile(addr_of_mut!(POSE_OUT), [x, y, z, w, qx, qy, qz]) };

@@ -15,6 +15,14 @@
 //! context is used. Re-initialising a context is allowed; there is nothing
 //! to free.
 //!
+//! **Pose filter.** A [`radarloc_filter`] (caller storage, like the
+//! context) fuses each pose with the car's odometry: configure it with
+//! [`radarloc_filter_config_from_blob`] (the model's calibrated fix noise)
+//! and [`radarloc_filter_init`], then per scan [`radarloc_filter_predict`]
+//! with the odometry since the last scan and [`radarloc_filter_update`]
+//! with the pose; [`radarloc_filter_get_state`] gives the filtered pose,
+//! its covariance and status. See `radarloc_core::filter`.
+//!
 //! **Threads.** No global state. A context must not be used from two
 //! threads at once; distinct contexts (each with its own arena and work
 //! buffer) are independent and may share one blob, which is only read.
@@ -31,6 +39,9 @@ use crate::model::MICRO_ARENA_BYTES;
 use crate::polar::{builtin, stream_row_buffer_len, AzimuthRow, PolarLut, StreamingConverter};
 use crate::pose::Pose;
 use crate::ScanGeometry;
+
+mod filter;
+pub use filter::*;
 
 /// Bytes of a `radarloc_context`.
 pub const RADARLOC_CONTEXT_BYTES: usize = 2048;
@@ -83,6 +94,12 @@ pub struct radarloc_pose {
     /// Whether the turn was nominal: every row once, valid, with its
     /// expected encoder angle, in order.
     pub nominal_turn: bool,
+    /// Translation relative to `origin`, metres, at full precision (a
+    /// northing in `translation`'s f32 moves in 0.5 m steps; this does not).
+    pub local: [f32; 3],
+    /// The map origin `local` is relative to (the model's training-set
+    /// mean translation), metres.
+    pub origin: [f32; 3],
 }
 
 /// What a call did. Negative values are errors; nothing changed on error
@@ -112,6 +129,14 @@ pub enum radarloc_status {
     RADARLOC_ERROR_NO_POSE = -8,
     /// An internal check failed (a bug: please report it).
     RADARLOC_ERROR_INTERNAL = -9,
+    /// The filter refused an input: odometry not finite or beyond one
+    /// step's bound, a covariance with a non-finite entry or a negative
+    /// variance, a non-finite pose, or an invalid configuration. The filter
+    /// is unchanged.
+    RADARLOC_ERROR_FILTER_INPUT = -10,
+    /// The blob carries no calibrated fix noise (`radarloc pack
+    /// --fix-noise-data`): fill the configuration by hand.
+    RADARLOC_ERROR_NOT_CALIBRATED = -11,
 }
 
 use radarloc_status::*;
@@ -152,6 +177,10 @@ impl From<Error> for radarloc_status {
             | Error::BadDequant { .. }
             | Error::TensorOverlap { .. } => RADARLOC_ERROR_BLOB_INVALID,
             Error::RowLength { .. } => RADARLOC_ERROR_ROW_LENGTH,
+            Error::BadOdometry
+            | Error::BadCovariance
+            | Error::NonFinitePose
+            | Error::BadFilterConfig => RADARLOC_ERROR_FILTER_INPUT,
             _ => RADARLOC_ERROR_INTERNAL,
         }
     }
@@ -195,6 +224,8 @@ fn to_c(pose: &Pose, nominal_turn: bool) -> radarloc_pose {
         p_norm: pose.p_norm,
         log_q: pose.log_q,
         nominal_turn,
+        local: pose.local,
+        origin: pose.origin,
     }
 }
 
@@ -493,7 +524,7 @@ pub unsafe extern "C" fn radarloc_reset(ctx: *mut radarloc_context) -> radarloc_
 /// one outside it would be undefined behaviour.
 #[no_mangle]
 pub extern "C" fn radarloc_status_name(status: i32) -> *const c_char {
-    const NAMES: [(radarloc_status, &core::ffi::CStr); 11] = [
+    const NAMES: [(radarloc_status, &core::ffi::CStr); 13] = [
         (RADARLOC_OK, c"RADARLOC_OK"),
         (RADARLOC_POSE_READY, c"RADARLOC_POSE_READY"),
         (RADARLOC_ERROR_NULL, c"RADARLOC_ERROR_NULL"),
@@ -514,6 +545,11 @@ pub extern "C" fn radarloc_status_name(status: i32) -> *const c_char {
         ),
         (RADARLOC_ERROR_NO_POSE, c"RADARLOC_ERROR_NO_POSE"),
         (RADARLOC_ERROR_INTERNAL, c"RADARLOC_ERROR_INTERNAL"),
+        (RADARLOC_ERROR_FILTER_INPUT, c"RADARLOC_ERROR_FILTER_INPUT"),
+        (
+            RADARLOC_ERROR_NOT_CALIBRATED,
+            c"RADARLOC_ERROR_NOT_CALIBRATED",
+        ),
     ];
     NAMES
         .iter()
