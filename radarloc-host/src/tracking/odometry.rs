@@ -236,3 +236,64 @@ mod tests {
         assert!(b[0][0] > a[0][0] && a[0][0] > 0.0 && a[1][1] > 0.0 && a[2][2] > 0.0);
     }
 }
+
+/// The noisy odometry file a simulated sequence gets beside the exact one.
+pub const NOISY_ODOMETRY: &str = "gt/radar_odometry_noisy.csv";
+
+/// Writes `dir`'s odometry with `noise` (seeded by the sequence name, as
+/// `eval --filter` draws it) to [`NOISY_ODOMETRY`], and the model's
+/// parameters to `gt/odometry_noise.json`. Returns the records written.
+pub fn write_noisy(
+    dir: &std::path::Path,
+    noise: &OdometryNoise,
+) -> Result<usize, crate::dataset::oxford::OxfordError> {
+    use crate::dataset::oxford::{write_csv, OxfordError, Sequence, RADAR};
+    let seq = Sequence::open(dir, RADAR)?;
+    let exact = seq.odometry().ok_or_else(|| {
+        OxfordError::io(
+            dir,
+            std::io::Error::new(std::io::ErrorKind::NotFound, "no gt/radar_odometry.csv"),
+        )
+    })?;
+    let noisy = noise.apply(exact, crate::tracking::fix_noise::seed_of(&seq.name()));
+    write_csv(&dir.join(NOISY_ODOMETRY), &noisy)?;
+    let json = serde_json::to_string_pretty(noise).unwrap_or_default();
+    std::fs::write(dir.join("gt/odometry_noise.json"), json)
+        .map_err(|e| OxfordError::io(dir, e))?;
+    Ok(noisy.len())
+}
+
+#[cfg(test)]
+mod file_tests {
+    use super::*;
+    use crate::dataset::oxford::{read_csv, Sequence, RADAR};
+
+    /// The file `simulate --odometry-noise` writes is what `eval --filter` draws.
+    #[test]
+    fn the_noisy_file_is_the_noise_eval_applies() {
+        let src = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../fixtures/sim/2019-01-10-13-30-44");
+        let tmp = tempfile::tempdir().unwrap();
+        let dir = tmp.path().join("2019-01-10-13-30-44");
+        for sub in ["", "gt", "radar"] {
+            std::fs::create_dir_all(dir.join(sub)).unwrap();
+            for e in std::fs::read_dir(src.join(sub)).unwrap() {
+                let e = e.unwrap();
+                if e.file_type().unwrap().is_file() {
+                    std::fs::copy(e.path(), dir.join(sub).join(e.file_name())).unwrap();
+                }
+            }
+        }
+        let n = write_noisy(&dir, &OdometryNoise::WHEEL_GYRO).unwrap();
+        let seq = Sequence::open(&dir, RADAR).unwrap();
+        let exact = seq.odometry().unwrap();
+        assert_eq!(n, exact.len());
+        let written: Vec<OdometryRecord> = read_csv(&dir.join(NOISY_ODOMETRY)).unwrap();
+        let drawn = OdometryNoise::WHEEL_GYRO.apply(
+            exact,
+            crate::tracking::fix_noise::seed_of("2019-01-10-13-30-44"),
+        );
+        assert_eq!(written, drawn);
+        assert_ne!(written.as_slice(), exact);
+    }
+}

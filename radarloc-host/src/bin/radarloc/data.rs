@@ -7,6 +7,8 @@ use std::path::PathBuf;
 use radarloc_host::dataset::oxford::{Sequence, RADAR};
 use radarloc_host::sim::SimConfig;
 
+use radarloc_host::tracking::odometry::{write_noisy, OdometryNoise, NOISY_ODOMETRY};
+
 use crate::common::{create_dir, find_preset, load_inputs, outln, progress, AnyResult};
 
 #[derive(clap::Args, Debug)]
@@ -39,6 +41,49 @@ pub struct Simulate {
     /// Worker threads.
     #[arg(long, default_value_t = 2)]
     threads: usize,
+    /// Also write each traversal's odometry under this noise model
+    /// (gt/radar_odometry_noisy.csv; the exact one stays): wheel-gyro, radar.
+    #[arg(long, value_parser = clap::builder::PossibleValuesParser::new(OdometryNoise::PRESETS))]
+    odometry_noise: Option<String>,
+}
+
+/// The preset `name`, or an error naming the choices.
+fn noise_preset(name: &str) -> AnyResult<OdometryNoise> {
+    Ok(OdometryNoise::preset(name).ok_or_else(|| {
+        format!(
+            "unknown odometry noise {name} (one of {:?})",
+            OdometryNoise::PRESETS
+        )
+    })?)
+}
+
+#[derive(clap::Args, Debug)]
+pub struct OdometryNoiseCmd {
+    /// Dataset folder.
+    #[arg(long)]
+    data: PathBuf,
+    /// Sequences (folder names under --data).
+    #[arg(long, required = true, num_args = 1..)]
+    seqs: Vec<String>,
+    /// The noise model (`tracking::odometry`).
+    #[arg(long, default_value = "wheel-gyro", value_parser = clap::builder::PossibleValuesParser::new(OdometryNoise::PRESETS))]
+    preset: String,
+}
+
+impl OdometryNoiseCmd {
+    pub fn run(self) -> AnyResult<()> {
+        let noise = noise_preset(&self.preset)?;
+        for s in &self.seqs {
+            let dir = self.data.join(s);
+            let n = write_noisy(&dir, &noise)?;
+            outln!(
+                "{}: {n} increments ({}) → {NOISY_ODOMETRY}",
+                dir.display(),
+                self.preset
+            )?;
+        }
+        Ok(())
+    }
 }
 
 impl Simulate {
@@ -59,6 +104,12 @@ impl Simulate {
             bar.set_position(done as u64);
         })?;
         bar.finish_and_clear();
+        if let Some(name) = &self.odometry_noise {
+            let noise = noise_preset(name)?;
+            for d in &dirs {
+                write_noisy(d, &noise)?;
+            }
+        }
         let secs = start.elapsed().as_secs_f64();
         let mut total = 0;
         for d in &dirs {

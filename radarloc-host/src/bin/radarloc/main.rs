@@ -72,6 +72,9 @@ enum Command {
     /// Simulate an Oxford-layout dataset: a procedural town, traversals of
     /// its closed route, a Navtech CTS350-X model (deterministic from the seed).
     Simulate(data::Simulate),
+    /// Write a noisy copy of sequences' odometry (gt/radar_odometry_noisy.csv)
+    /// under an odometry noise model: wheel-gyro, radar.
+    OdometryNoise(data::OdometryNoiseCmd),
     /// Train a preset on Oxford-layout sequences (burn, flex CPU backend;
     /// build with `--features train`).
     #[cfg(feature = "train")]
@@ -101,6 +104,7 @@ fn main() -> ExitCode {
         Command::Localize(c) => c.run(),
         Command::Golden(c) => c.run(),
         Command::Simulate(c) => c.run(),
+        Command::OdometryNoise(c) => c.run(),
         #[cfg(feature = "train")]
         Command::Train(c) => c.run(),
         Command::Eval(c) => c.run(),
