@@ -2,7 +2,8 @@
 # Ships trained MICRO weights: fixtures/models/micro.{safetensors,rlm}, the
 # golden vectors for the firmware, and the evaluation on the 5 held-out test
 # traversals (docs/eval: table with the nearest-neighbour baseline, CDFs,
-# trajectories) that README quotes.
+# trajectories; the pose filter's table and plots in docs/eval/filter;
+# quant-error.txt) that README quotes.
 #
 #   bash scripts/ship-micro.sh WEIGHTS DATASET [INPUTS]
 #
@@ -41,7 +42,7 @@ trap 'rm -rf "$tmp"' EXIT
 
 # Calibration: one training traversal, or every third scan of three
 # spread over the training set (more conditions, as many images);
-# percentile 99.9, 99.99 or 100.
+# percentile 99.9 or 99.99 (100, min/max, lost on every model so far).
 spread=$(for s in "${train_seqs[0]}" "${train_seqs[5]}" "${train_seqs[9]}"; do
            ls "$data/$s/radar/"*.png | awk 'NR % 3 == 1'
          done | tr '\n' ' ')
@@ -51,7 +52,7 @@ best=""
 best_set=""
 best_err=""
 for c in "${calib_sets[@]}"; do
-  for p in 99.9 99.99 100; do
+  for p in 99.9 99.99; do
     # shellcheck disable=SC2086 # $c is a list of folders
     $R pack --weights "$weights" --calibrate $c --percentile "$p" --out "$tmp/micro.rlm" >/dev/null
     err=$($R eval --model "$tmp/micro.rlm" --data "$data" --seqs "$val_seq" --every 5 \
@@ -69,7 +70,8 @@ echo "chosen: calibration on $(label "$best_set"), percentile $best"
 cp "$weights" fixtures/models/micro.safetensors
 # shellcheck disable=SC2086
 $R pack --weights fixtures/models/micro.safetensors --calibrate $best_set \
-  --percentile "$best" --out fixtures/models/micro.rlm
+  --percentile "$best" --fix-noise-data "$data/$val_seq" \
+  --equalized-weights "$tmp/equalized.safetensors" --out fixtures/models/micro.rlm
 $R golden --model fixtures/models/micro.rlm --out fixtures/golden --scans \
   fixtures/sim/2019-01-10-13-30-44/radar/1547127044000000.png \
   fixtures/sim/2019-01-10-13-30-44/radar/1547127044252500.png \
@@ -82,3 +84,10 @@ $R eval --model fixtures/models/micro.rlm --weights fixtures/models/micro.safete
   --data "$data" --seqs "${test_seqs[@]}" --every 5 "${baseline[@]}" \
   --out docs/eval | tee docs/eval/table.md
 echo "calibration on $(label "$best_set"), percentile $best (chosen on $val_seq)" >> docs/eval/table.md
+# The pose filter on every scan of the test traversals (wheel-gyro odometry,
+# the fix noise calibrated into the blob on the validation traversal).
+$R eval --model fixtures/models/micro.rlm --data "$data" --seqs "${test_seqs[@]}" --filter \
+  --out docs/eval/filter | tee docs/eval/filter-table.md
+# Where int8 loses accuracy, layer by layer (against the equalized float network).
+$R quant-error --weights "$tmp/equalized.safetensors" --model fixtures/models/micro.rlm \
+  --scans "$data/$val_seq" --every 20 > docs/eval/quant-error.txt

@@ -231,8 +231,9 @@ pub enum Error {
     /// The pose came out non-finite (cannot happen for a validated blob;
     /// reported rather than returned).
     NonFinitePose,
-    /// A [`FilterConfig`](crate::filter::FilterConfig) value is not finite
-    /// and positive (fix noise, gate, position bound) or allows no rejection.
+    /// A [`FilterConfig`](crate::filter::FilterConfig) value is out of
+    /// range: a fix σ outside [1e-4, 1e4], a gate or position bound not
+    /// finite and positive, or no rejection allowed.
     BadFilterConfig,
     /// The blob's fix noise is neither all zero (not calibrated) nor three
     /// values in [1e-4, 1e4].

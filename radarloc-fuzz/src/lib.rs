@@ -68,6 +68,12 @@ pub const TARGETS: &[Target] = &[
         seeds: targets::capi::seeds,
     },
     Target {
+        name: "filter",
+        about: "the pose filter under any sequence of predict/update/init/configure calls with any f32 bits",
+        run: targets::filter::run,
+        seeds: targets::filter::seeds,
+    },
+    Target {
         name: "oxford_csv",
         about: "gps/ins.csv, gps/gps.csv, gt/radar_odometry.csv and radar.timestamps text",
         run: targets::oxford::run_csv,

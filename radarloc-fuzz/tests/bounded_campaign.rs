@@ -6,18 +6,19 @@
 use radarloc_fuzz::{campaign, target, targets, TARGETS};
 
 /// Iterations per target: a few seconds each in the optimized test profile.
-const BUDGET: [(&str, u64); 6] = [
+const BUDGET: [(&str, u64); 7] = [
     ("blob", 3_000),
     ("blob_resigned", 2_000),
     ("rows", 4_000),
     ("capi", 1_500),
+    ("filter", 30_000),
     ("oxford_csv", 60_000),
     ("radar_png", 1_500),
 ];
 
 /// Outcomes each campaign must have produced, and how many distinct
 /// outcomes at least.
-const REACHED: [(&str, &[&str], usize); 6] = [
+const REACHED: [(&str, &[&str], usize); 7] = [
     (
         "blob",
         &[
@@ -38,6 +39,18 @@ const REACHED: [(&str, &[&str], usize); 6] = [
         "capi",
         &["pose ready", "initialised", "never initialised"],
         3,
+    ),
+    (
+        "filter",
+        &[
+            "Tracking",
+            "RejectedLastFix",
+            "Reinitialized",
+            "BadOdometry",
+            "BadCovariance",
+            "NonFinitePose",
+        ],
+        8,
     ),
     (
         "oxford_csv",

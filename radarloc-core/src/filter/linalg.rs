@@ -101,6 +101,28 @@ pub fn cholesky(&[[a00, _, _], [a10, a11, _], [a20, a21, a22]]: &Mat3) -> Option
     is_finite(&l).then_some(l)
 }
 
+/// Whether a symmetric `a` is positive definite with margin: every
+/// Cholesky pivot at least `PIVOT_MARGIN` of its diagonal entry (so no
+/// correlation is within rounding of ±1, and every later solve is well
+/// conditioned).
+fn well_conditioned(&[[a00, _, _], [a10, a11, _], [a20, a21, a22]]: &Mat3) -> bool {
+    if a00 <= 0.0 || !a00.is_finite() {
+        return false;
+    }
+    let l00 = libm::sqrtf(a00);
+    let (l10, l20) = (a10 / l00, a20 / l00);
+    let p1 = a11 - l10 * l10;
+    if p1 < PIVOT_MARGIN * a11 || !p1.is_finite() {
+        return false;
+    }
+    let l21 = (a21 - l20 * l10) / libm::sqrtf(p1);
+    let p2 = a22 - l20 * l20 - l21 * l21;
+    p2 >= PIVOT_MARGIN * a22 && p2.is_finite()
+}
+
+/// See [`well_conditioned`].
+const PIVOT_MARGIN: f32 = 1e-4;
+
 /// Solves L·Lᵀ·x = b for the Cholesky factor `l`.
 pub fn cholesky_solve(
     &[[l00, _, _], [l10, l11, _], [l20, l21, l22]]: &Mat3,
@@ -136,11 +158,7 @@ pub fn sanitize(a: &Mat3) -> Option<Mat3> {
     let m02 = off(a02, a20, s0 * s2);
     let m12 = off(a12, a21, s1 * s2);
     let m = [[d[0], m01, m02], [m01, d[1], m12], [m02, m12, d[2]]];
-    Some(if cholesky(&m).is_some() {
-        m
-    } else {
-        diagonal(d)
-    })
+    Some(if well_conditioned(&m) { m } else { diagonal(d) })
 }
 
 #[cfg(test)]

@@ -97,9 +97,11 @@ impl FilterConfig {
     fn check(&self) -> Result<(), Error> {
         let n = self.fix_noise;
         let positive = |v: f32| v.is_finite() && v > 0.0;
-        if positive(n.along_m)
-            && positive(n.across_m)
-            && positive(n.yaw_rad)
+        // The blob's bounds: σ² then stays finite and above MIN_VARIANCE·1e-2.
+        let sigma = |v: f32| (crate::blob::MIN_FIX_SIGMA..=crate::blob::MAX_FIX_SIGMA).contains(&v);
+        if sigma(n.along_m)
+            && sigma(n.across_m)
+            && sigma(n.yaw_rad)
             && positive(self.gate_chi2)
             && positive(self.max_position_sigma_m)
             && self.max_rejections > 0

@@ -2,5 +2,6 @@
 
 pub mod blob;
 pub mod capi;
+pub mod filter;
 pub mod oxford;
 pub mod rows;
