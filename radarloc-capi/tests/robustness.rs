@@ -18,7 +18,9 @@ fn name(s: i32) -> &'static str {
 fn status_name_takes_any_int() {
     assert_eq!(name(0), "RADARLOC_OK");
     assert_eq!(name(-6), "RADARLOC_ERROR_ROW_LENGTH");
-    for s in [-42, 2, 100, 1_000_000, i32::MIN, i32::MAX, -10] {
+    assert_eq!(name(-10), "RADARLOC_ERROR_FILTER_INPUT");
+    assert_eq!(name(-11), "RADARLOC_ERROR_NOT_CALIBRATED");
+    for s in [-42, 2, 100, 1_000_000, i32::MIN, i32::MAX, -12] {
         assert_eq!(name(s), "unknown", "{s}");
     }
 }
@@ -125,4 +127,108 @@ fn a_failed_reinit_leaves_the_live_context_usable() {
         b.push(&row(0), RADARLOC_ROW_BYTES),
         radarloc_status::RADARLOC_OK
     );
+}
+
+#[test]
+fn the_filter_refuses_hostile_input_and_keeps_its_state() {
+    // SAFETY: an all-zero filter is "not initialised" (magic 0).
+    let mut f: Box<radarloc_filter> = Box::new(unsafe { std::mem::zeroed() });
+    // SAFETY: a zeroed, writable state.
+    let mut st: radarloc_filter_state = unsafe { std::mem::zeroed() };
+    let q = [1e-3f32, 0.0, 0.0, 0.0, 1e-3, 0.0, 0.0, 0.0, 1e-6];
+    // SAFETY (all calls below): every pointer is valid or deliberately NULL.
+    unsafe {
+        assert_eq!(
+            radarloc_filter_get_state(&mut *f, &mut st),
+            radarloc_status::RADARLOC_ERROR_NOT_INITIALIZED
+        );
+        assert_eq!(
+            radarloc_filter_predict(&mut *f, 1.0, 0.0, 0.0, q.as_ptr()),
+            radarloc_status::RADARLOC_ERROR_NOT_INITIALIZED
+        );
+        assert_eq!(
+            radarloc_filter_get_state(std::ptr::null_mut(), &mut st),
+            radarloc_status::RADARLOC_ERROR_NULL
+        );
+        let blob = blob();
+        let mut cfg: radarloc_filter_config = std::mem::zeroed();
+        assert_eq!(
+            radarloc_filter_config_from_blob(blob.as_ptr(), usize::MAX, &mut cfg),
+            radarloc_status::RADARLOC_ERROR_BLOB_CORRUPT
+        );
+        let s = radarloc_filter_config_from_blob(blob.as_ptr(), blob.len(), &mut cfg);
+        if s == radarloc_status::RADARLOC_ERROR_NOT_CALIBRATED {
+            cfg = radarloc_filter_config {
+                fix_along_m: 4.0,
+                fix_across_m: 2.0,
+                fix_yaw_rad: 0.02,
+                gate_chi2: 11.345,
+                max_rejections: 5,
+                max_position_sigma_m: 50.0,
+            };
+        } else {
+            assert_eq!(s, radarloc_status::RADARLOC_OK);
+        }
+        let mut bad = cfg;
+        bad.fix_along_m = f32::NAN;
+        assert_eq!(
+            radarloc_filter_init(&mut *f, &bad),
+            radarloc_status::RADARLOC_ERROR_FILTER_INPUT
+        );
+        assert_eq!(
+            radarloc_filter_init(&mut *f, &cfg),
+            radarloc_status::RADARLOC_OK
+        );
+        let pose = radarloc_pose {
+            translation: [5_735_600.0, 620_400.0, 0.0],
+            rotation: [1.0, 0.0, 0.0, 0.0],
+            p_norm: [0.0; 3],
+            log_q: [0.0; 3],
+            nominal_turn: true,
+            local: [0.0; 3],
+            origin: [5_735_600.0, 620_400.0, 0.0],
+        };
+        assert_eq!(
+            radarloc_filter_update(&mut *f, &pose),
+            radarloc_status::RADARLOC_OK
+        );
+        assert_eq!(
+            radarloc_filter_get_state(&mut *f, &mut st),
+            radarloc_status::RADARLOC_OK
+        );
+        let before = st;
+        let mut nan_pose = pose;
+        nan_pose.local[1] = f32::NAN;
+        assert_eq!(
+            radarloc_filter_update(&mut *f, &nan_pose),
+            radarloc_status::RADARLOC_ERROR_FILTER_INPUT
+        );
+        assert_eq!(
+            radarloc_filter_predict(&mut *f, f32::INFINITY, 0.0, 0.0, q.as_ptr()),
+            radarloc_status::RADARLOC_ERROR_FILTER_INPUT
+        );
+        assert_eq!(
+            radarloc_filter_predict(&mut *f, 1.0, 0.0, 0.0, std::ptr::null()),
+            radarloc_status::RADARLOC_ERROR_NULL
+        );
+        let neg = [-1.0f32, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0];
+        assert_eq!(
+            radarloc_filter_predict(&mut *f, 1.0, 0.0, 0.0, neg.as_ptr()),
+            radarloc_status::RADARLOC_ERROR_FILTER_INPUT
+        );
+        assert_eq!(
+            radarloc_filter_get_state(&mut *f, &mut st),
+            radarloc_status::RADARLOC_OK
+        );
+        assert_eq!(st, before);
+        assert_eq!(
+            radarloc_filter_predict(&mut *f, 1.0, 0.0, 0.0, q.as_ptr()),
+            radarloc_status::RADARLOC_OK
+        );
+        assert_eq!(
+            radarloc_filter_get_state(&mut *f, &mut st),
+            radarloc_status::RADARLOC_OK
+        );
+        assert_eq!((st.pose[0], st.status, st.fixes), (1.0, 3, 1));
+    }
 }
