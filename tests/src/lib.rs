@@ -43,14 +43,16 @@ use radarloc_core::model::{Graph, ModelConfig};
 use radarloc_host::frontend::model_input;
 use radarloc_host::reference::float::FloatModel;
 use radarloc_host::reference::int::IntModel;
-use radarloc_host::tools::ptq::{calibrate, quantize, QuantModel};
+use radarloc_host::tools::ptq::QuantModel;
 use radarloc_host::weights::Weights;
 
 /// A quantized `cfg` with seeded weights, calibrated on `images`.
 pub fn seeded_quant_model(cfg: ModelConfig, seed: u64, images: &[Vec<u8>]) -> QuantModel {
     let model = FloatModel::new(cfg, Weights::init(&cfg, seed)).expect("float model");
-    let ranges = calibrate(&model, images, 100.0).expect("calibration");
-    quantize(&model, &ranges, ScanGeometry::CTS350X).expect("quantization")
+    // What `radarloc pack` does (range equalization, min/max calibration).
+    radarloc_host::tools::ptq::pack(&model, images, 100.0, true, ScanGeometry::CTS350X)
+        .expect("quantization")
+        .quant
 }
 
 /// The network inputs of the fixture scans for `cfg`.

@@ -44,7 +44,7 @@ fn assemble_raw(h: &[u8], payload: &[u8]) -> Vec<u8> {
     let total = align(PREFIX_BYTES + h.len()) + payload.len() + CRC_BYTES;
     let mut b = Vec::with_capacity(total);
     b.extend_from_slice(b"RLMB");
-    b.extend_from_slice(&2u16.to_le_bytes());
+    b.extend_from_slice(&3u16.to_le_bytes());
     b.extend_from_slice(&0u16.to_le_bytes());
     b.extend_from_slice(&(total as u32).to_le_bytes());
     b.extend_from_slice(&(h.len() as u32).to_le_bytes());
