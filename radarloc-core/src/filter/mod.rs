@@ -34,6 +34,27 @@
 //! [`MAX_STEP_M`] / [`MAX_STEP_RAD`] is refused with an [`Error`] and
 //! leaves the state as it was; yaw is kept in [−π, π] and innovations are
 //! wrapped, so the ±π seam is invisible.
+//!
+//! ```
+//! use radarloc_core::filter::{FilterConfig, FixNoise, Odometry, PoseFilter, Status};
+//! use radarloc_core::Pose;
+//!
+//! // The fix noise comes from the blob (`Model::fix_noise`) when calibrated.
+//! let noise = FixNoise { along_m: 4.0, across_m: 2.0, yaw_rad: 0.02 };
+//! let mut filter = PoseFilter::new(FilterConfig::new(noise))?;
+//! // Two scans' poses (here made from raw outputs; normally `Interpreter`'s).
+//! let (mean, std) = ([5_735_600.0, 620_400.0, 0.0], [100.0, 100.0, 1.0]);
+//! let first = Pose::from_outputs([0.10, 0.20, 0.0], [0.0, 0.0, 0.0], mean, std)?;
+//! let second = Pose::from_outputs([0.11, 0.20, 0.0], [0.0, 0.0, 0.0], mean, std)?;
+//! assert_eq!(filter.update(&first)?, Status::Reinitialized);
+//! // 1 m forward (north, yaw 0) since the last scan, with its covariance.
+//! let q = [[0.01, 0.0, 0.0], [0.0, 0.01, 0.0], [0.0, 0.0, 1e-6]];
+//! filter.predict(Odometry { dx_m: 1.0, dy_m: 0.0, dyaw_rad: 0.0 }, &q)?;
+//! assert_eq!(filter.update(&second)?, Status::Tracking);
+//! let s = filter.state();
+//! assert!((s.pose.northing - 11.0).abs() < 0.1); // local: relative to s.origin
+//! # Ok::<(), radarloc_core::Error>(())
+//! ```
 
 mod linalg;
 
