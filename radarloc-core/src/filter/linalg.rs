@@ -101,27 +101,27 @@ pub fn cholesky(&[[a00, _, _], [a10, a11, _], [a20, a21, a22]]: &Mat3) -> Option
     is_finite(&l).then_some(l)
 }
 
-/// Whether a symmetric `a` is positive definite with margin: every
-/// Cholesky pivot at least `PIVOT_MARGIN` of its diagonal entry (so no
-/// correlation is within rounding of ±1, and every later solve is well
-/// conditioned).
+/// Whether a symmetric `a` with a positive diagonal is positive definite
+/// with margin: the Cholesky pivots of its correlation matrix
+/// D^-½·A·D^-½ are at least `PIVOT_MARGIN`. The correlation matrix has a
+/// unit diagonal whatever the variances' range (1e-6 to 1e10 here), so its
+/// f32 pivots are accurate; on A itself, cancellation in a 10¹⁰:1 matrix
+/// let the fuzzer through with a pivot wrong by 3 % of its diagonal.
 fn well_conditioned(&[[a00, _, _], [a10, a11, _], [a20, a21, a22]]: &Mat3) -> bool {
-    if a00 <= 0.0 || !a00.is_finite() {
+    let (s0, s1, s2) = (libm::sqrtf(a00), libm::sqrtf(a11), libm::sqrtf(a22));
+    let (r10, r20, r21) = (a10 / (s0 * s1), a20 / (s0 * s2), a21 / (s1 * s2));
+    let p1 = 1.0 - r10 * r10;
+    if p1 < PIVOT_MARGIN || p1.is_nan() {
         return false;
     }
-    let l00 = libm::sqrtf(a00);
-    let (l10, l20) = (a10 / l00, a20 / l00);
-    let p1 = a11 - l10 * l10;
-    if p1 < PIVOT_MARGIN * a11 || !p1.is_finite() {
-        return false;
-    }
-    let l21 = (a21 - l20 * l10) / libm::sqrtf(p1);
-    let p2 = a22 - l20 * l20 - l21 * l21;
-    p2 >= PIVOT_MARGIN * a22 && p2.is_finite()
+    let l21 = (r21 - r20 * r10) / libm::sqrtf(p1);
+    let p2 = 1.0 - r20 * r20 - l21 * l21;
+    p2 >= PIVOT_MARGIN
 }
 
-/// See [`well_conditioned`].
-const PIVOT_MARGIN: f32 = 1e-4;
+/// See [`well_conditioned`]: the smallest eigenvalue of the correlation
+/// matrix is then above about a third of it.
+const PIVOT_MARGIN: f32 = 1e-3;
 
 /// Solves L·Lᵀ·x = b for the Cholesky factor `l`.
 pub fn cholesky_solve(
