@@ -59,6 +59,13 @@ proptest! {
     }
 
     #[test]
+    fn rdbpot_matches_wide_arithmetic(x in any::<i32>(), e in 0i32..=31) {
+        let (h, d) = (i128::from(x), 1i128 << e);
+        let mag = (h.abs() + d / 2) / d;
+        prop_assert_eq!(i128::from(rounding_divide_by_pot(x, e)), if h < 0 { -mag } else { mag });
+    }
+
+    #[test]
     fn rounded_mean_rounds_half_away(sum in -1_000_000i32..1_000_000, count in 1i32..5000) {
         let exact = sum as f64 / count as f64;
         let want = exact.abs().mul_add(1.0, 0.5).floor().copysign(exact) as i32;

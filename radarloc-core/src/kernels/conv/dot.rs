@@ -1,28 +1,104 @@
 //! The inner loop of [`super::im2col`]: two filter rows against two
 //! columns, four wrapping `i32` dot products.
 //!
-//! Portable Rust by default (LLVM makes it `SMLABB`s on Cortex-M: one MAC
-//! per instruction, four loads per four MACs). With the core's `dsp` feature
-//! on an Arm target, four taps at a time go through the DSP extension:
-//! `SXTB16` sign-extends bytes 0 and 2 of a word (or, rotated by 8, bytes 1
-//! and 3) into two halfwords, and `SMLAD` adds both halfword products to an
-//! accumulator, so a 2 × 2 block takes 16 MACs in 8 `SMLAD`s from 4 word
-//! loads. Both operands are split the same way, so the pairs match without
-//! reordering the columns (CMSIS-NN reorders its `q15` columns instead).
+//! The im2col schedule gathers a pixel's patch into `i8` taps and hands it
+//! to [`Columns::load`], which lays it out for this loop:
+//!
+//! - Portable Rust (the default): the taps as they are. LLVM makes the loop
+//!   `SMLABB`s on Cortex-M: one MAC per instruction, four loads per four
+//!   MACs.
+//! - With the core's `dsp` feature on an Arm target, the two pixels' taps
+//!   are interleaved per quad and pre-split into halfwords, as CMSIS-NN
+//!   widens its im2col columns to `q15` once: tap quad `(t0, t1, t2, t3)`
+//!   of a column becomes the words `(t0 | t2 << 16)` and `(t1 | t3 << 16)`,
+//!   which is what `SXTB16` makes of a filter word (bytes 0 and 2) and of
+//!   the filter word rotated by 8 (bytes 1 and 3). So the loop splits only
+//!   the two filter words of a quad; `SMLAD` adds both halfword products to
+//!   an accumulator, and a 2 × 2 block takes its 16 MACs in 8 `SMLAD`s,
+//!   4 `SXTB16`s and 6 loads. A column is split once per pixel and used by
+//!   every output channel, and the loop needs 13 registers, so nothing
+//!   spills (the split-in-the-loop version did: 30 instructions a quad
+//!   against 20). The last `taps % 4` taps run in the plain loop.
+//!
 //! `SMLAD` wraps modulo 2³² like the portable sum, so both give the same
 //! bits.
 
-/// `[w0·c0, w0·c1, w1·c0, w1·c1]`, wrapping. The four slices have one
-/// length (a filter row's taps).
+use super::im2col::MAX_TAPS;
+use crate::error::Error;
+
+/// Two pixels' columns, as [`dot_2x2`] reads them.
+pub(super) struct Columns {
+    #[cfg(not(all(feature = "dsp", target_arch = "arm")))]
+    taps: [[i8; MAX_TAPS]; 2],
+    /// Per tap quad: pixel 0's even and odd halfword pairs, then pixel 1's.
+    #[cfg(all(feature = "dsp", target_arch = "arm"))]
+    quads: [[u32; 4]; MAX_TAPS / 4],
+    /// The last `taps % 4` taps of each pixel.
+    #[cfg(all(feature = "dsp", target_arch = "arm"))]
+    tails: [[i8; 4]; 2],
+    /// Taps per column.
+    len: usize,
+}
+
+impl Columns {
+    /// Empty columns of `len` taps (`None` past [`MAX_TAPS`]).
+    pub(super) fn new(len: usize) -> Option<Self> {
+        (len <= MAX_TAPS).then_some(Self {
+            #[cfg(not(all(feature = "dsp", target_arch = "arm")))]
+            taps: [[0; MAX_TAPS]; 2],
+            #[cfg(all(feature = "dsp", target_arch = "arm"))]
+            quads: [[0; 4]; MAX_TAPS / 4],
+            #[cfg(all(feature = "dsp", target_arch = "arm"))]
+            tails: [[0; 4]; 2],
+            len,
+        })
+    }
+
+    /// Stores `taps` (`len` of them) as pixel `pixel`'s column (0 or 1).
+    pub(super) fn load(&mut self, pixel: usize, taps: &[i8]) -> Result<(), Error> {
+        if taps.len() != self.len || pixel > 1 {
+            return Err(Error::OperandShape);
+        }
+        #[cfg(not(all(feature = "dsp", target_arch = "arm")))]
+        {
+            let column = self.taps.get_mut(pixel).ok_or(Error::OperandShape)?;
+            let column = column.get_mut(..taps.len()).ok_or(Error::OperandShape)?;
+            column.copy_from_slice(taps);
+        }
+        #[cfg(all(feature = "dsp", target_arch = "arm"))]
+        {
+            let (quads, tail) = taps.as_chunks::<4>();
+            for (q, t) in self.quads.iter_mut().zip(quads) {
+                let (even, odd) = dsp::halves(dsp::word(t));
+                let at = 2 * pixel;
+                if let Some(pair) = q.get_mut(at..at + 2) {
+                    pair.copy_from_slice(&[even, odd]);
+                }
+            }
+            let dst = self.tails.get_mut(pixel).ok_or(Error::OperandShape)?;
+            let dst = dst.get_mut(..tail.len()).ok_or(Error::OperandShape)?;
+            dst.copy_from_slice(tail);
+        }
+        Ok(())
+    }
+}
+
+/// `[w0·c0, w0·c1, w1·c0, w1·c1]`, wrapping, where `c0`, `c1` are the two
+/// loaded columns; `w0`, `w1` have the columns' length (a filter row).
 #[inline(always)]
-pub(super) fn dot_2x2(w0: &[i8], w1: &[i8], c0: &[i8], c1: &[i8]) -> [i32; 4] {
+pub(super) fn dot_2x2(w0: &[i8], w1: &[i8], columns: &Columns) -> [i32; 4] {
     #[cfg(all(feature = "dsp", target_arch = "arm"))]
     {
-        dsp::dot_2x2(w0, w1, c0, c1)
+        dsp::dot_2x2(w0, w1, columns)
     }
     #[cfg(not(all(feature = "dsp", target_arch = "arm")))]
     {
-        portable(w0, w1, c0, c1, [0; 4])
+        let n = columns.len;
+        let [c0, c1] = &columns.taps;
+        match (c0.get(..n), c1.get(..n)) {
+            (Some(c0), Some(c1)) => portable(w0, w1, c0, c1, [0; 4]),
+            _ => [0; 4],
+        }
     }
 }
 
@@ -43,17 +119,18 @@ fn portable(w0: &[i8], w1: &[i8], c0: &[i8], c1: &[i8], s: [i32; 4]) -> [i32; 4]
 #[cfg(all(feature = "dsp", target_arch = "arm"))]
 #[allow(unsafe_code)] // three register-only DSP instructions, nothing else
 mod dsp {
+    use super::Columns;
     use core::arch::asm;
 
     /// Four bytes as the word a little-endian load gives.
     #[inline(always)]
-    fn word(&[b0, b1, b2, b3]: &[i8; 4]) -> u32 {
+    pub(super) fn word(&[b0, b1, b2, b3]: &[i8; 4]) -> u32 {
         u32::from_le_bytes([b0 as u8, b1 as u8, b2 as u8, b3 as u8])
     }
 
     /// `(sxtb16(x), sxtb16(x ror 8))`: bytes (0, 2) and (1, 3) as halfwords.
     #[inline(always)]
-    fn halves(x: u32) -> (u32, u32) {
+    pub(super) fn halves(x: u32) -> (u32, u32) {
         let (even, odd): (u32, u32);
         // SAFETY: SXTB16 reads and writes registers only: no memory, no
         // stack, no flags.
@@ -71,47 +148,83 @@ mod dsp {
         (even, odd)
     }
 
-    /// `acc + lo(a)·lo(b) + hi(a)·hi(b)`, wrapping (SMLAD).
+    /// The quads of a 2 × 2 block: `s[0] += w0·c0`, `s[1] += w0·c1`,
+    /// `s[2] += w1·c0`, `s[3] += w1·c1` over `min(w0.len(), w1.len(),
+    /// quads.len())` quads.
+    ///
+    /// In assembly because the register budget is the whole point: LLVM
+    /// kept two of the accumulators on the stack whatever the Rust looked
+    /// like (r6 and r7 are reserved on Thumb with frame pointers, leaving
+    /// 12 registers). This loop takes exactly 12: four accumulators, three
+    /// pointers and an end, a filter word's two halves, and a column pair.
+    /// 19 instructions per 16 MACs, against 27–30 for the compiled loop.
     #[inline(always)]
-    fn smlad(a: u32, b: u32, acc: i32) -> i32 {
-        let r: i32;
-        // SAFETY: SMLAD reads and writes registers only (it may set the
-        // sticky Q flag on overflow, which nothing here reads): no memory,
-        // no stack.
+    fn quads_2x2(w0: &[[i8; 4]], w1: &[[i8; 4]], quads: &[[u32; 4]], s: &mut [i32; 4]) {
+        let n = w0.len().min(w1.len()).min(quads.len());
+        if n == 0 {
+            return;
+        }
+        let [mut s00, mut s01, mut s10, mut s11] = *s;
+        // SAFETY: the loop reads `n` quads (4 bytes) from each filter row
+        // and `n` column quads (16 bytes), each a prefix of its slice
+        // (`n` is the shortest length and is non-zero, so the do-while
+        // runs 1..=n times); the loads are word and doubleword loads the
+        // Cortex-M4/M7/M33 allow unaligned (LDR) or from word-aligned
+        // `[u32; 4]` (LDRD). It writes only the named registers; the
+        // pointer operands are dead after the block. No stack, no flags
+        // beyond those `cmp` sets, which nothing reads after it.
         unsafe {
             asm!(
-                "smlad {r}, {a}, {b}, {acc}",
-                a = in(reg) a,
-                b = in(reg) b,
-                acc = in(reg) acc,
-                r = lateout(reg) r,
-                options(pure, nomem, nostack)
+                "2:",
+                "ldr {w13}, [{p0}], #4",
+                "sxtb16 {w02}, {w13}",
+                "sxtb16 {w13}, {w13}, ror #8",
+                "ldrd {c0}, {c1}, [{pc}]",
+                "smlad {s00}, {w02}, {c0}, {s00}",
+                "smlad {s00}, {w13}, {c1}, {s00}",
+                "ldrd {c0}, {c1}, [{pc}, #8]",
+                "smlad {s01}, {w02}, {c0}, {s01}",
+                "smlad {s01}, {w13}, {c1}, {s01}",
+                "ldr {w13}, [{p1}], #4",
+                "sxtb16 {w02}, {w13}",
+                "sxtb16 {w13}, {w13}, ror #8",
+                "smlad {s11}, {w02}, {c0}, {s11}",
+                "smlad {s11}, {w13}, {c1}, {s11}",
+                "ldrd {c0}, {c1}, [{pc}], #16",
+                "smlad {s10}, {w02}, {c0}, {s10}",
+                "smlad {s10}, {w13}, {c1}, {s10}",
+                "cmp {pc}, {end}",
+                "bne 2b",
+                p0 = inout(reg) w0.as_ptr() => _,
+                p1 = inout(reg) w1.as_ptr() => _,
+                pc = inout(reg) quads.as_ptr() => _,
+                end = in(reg) quads.as_ptr().add(n),
+                s00 = inout(reg) s00,
+                s01 = inout(reg) s01,
+                s10 = inout(reg) s10,
+                s11 = inout(reg) s11,
+                w02 = out(reg) _,
+                w13 = out(reg) _,
+                c0 = out(reg) _,
+                c1 = out(reg) _,
+                options(nostack, readonly)
             );
         }
-        r
+        *s = [s00, s01, s10, s11];
     }
 
     #[inline(always)]
-    pub(super) fn dot_2x2(w0: &[i8], w1: &[i8], c0: &[i8], c1: &[i8]) -> [i32; 4] {
-        let (mut s00, mut s01, mut s10, mut s11) = (0i32, 0i32, 0i32, 0i32);
-        // Arrays, not `chunks_exact`: a zip of four slice iterators has one
-        // length check per call and inlines; four `ChunksExact` did not.
+    pub(super) fn dot_2x2(w0: &[i8], w1: &[i8], columns: &Columns) -> [i32; 4] {
+        let mut s = [0i32; 4];
         let (w0q, w0t) = w0.as_chunks::<4>();
         let (w1q, w1t) = w1.as_chunks::<4>();
-        let (c0q, c0t) = c0.as_chunks::<4>();
-        let (c1q, c1t) = c1.as_chunks::<4>();
-        for (((a, b), x), y) in w0q.iter().zip(w1q).zip(c0q).zip(c1q) {
-            let (a0, a1) = halves(word(a));
-            let (x0, x1) = halves(word(x));
-            s00 = smlad(a1, x1, smlad(a0, x0, s00));
-            let (y0, y1) = halves(word(y));
-            s01 = smlad(a1, y1, smlad(a0, y0, s01));
-            let (b0, b1) = halves(word(b));
-            s10 = smlad(b1, x1, smlad(b0, x0, s10));
-            s11 = smlad(b1, y1, smlad(b0, y0, s11));
+        quads_2x2(w0q, w1q, &columns.quads, &mut s);
+        // The last taps % 4 in the plain loop.
+        let n = w0t.len();
+        let [t0, t1] = &columns.tails;
+        match (t0.get(..n), t1.get(..n)) {
+            (Some(c0), Some(c1)) => super::portable(w0t, w1t, c0, c1, s),
+            _ => s,
         }
-        // The last taps % 4 in the plain loop (equal lengths, so the quads
-        // and tails line up).
-        super::portable(w0t, w1t, c0t, c1t, [s00, s01, s10, s11])
     }
 }

@@ -14,7 +14,7 @@
 //! `arm_nn_mat_mult_kernel_s8_s16`); the dot products are [`super::dot`].
 
 use super::super::params::Window;
-use super::dot::dot_2x2;
+use super::dot::{dot_2x2, Columns};
 use super::{Channel, Conv};
 use crate::error::Error;
 
@@ -68,16 +68,18 @@ pub(super) fn convolve(conv: &Conv<'_, '_>, out: &mut [i8]) -> Result<(), Error>
             .fold(0i32, |s, &x| s.wrapping_add(i32::from(x)));
         *b = bias.wrapping_add(sum.wrapping_mul(conv.params.input_offset));
     }
-    let mut columns = [[0i8; MAX_TAPS]; 2];
-    let [c0, c1] = &mut columns;
-    let (Some(c0), Some(c1)) = (c0.get_mut(..taps), c1.get_mut(..taps)) else {
-        return Err(Error::OperandShape);
-    };
+    // Each pixel's patch is gathered here, then laid out for the dot
+    // product (`Columns::load`).
+    let mut staging = [0i8; MAX_TAPS];
+    let staging = staging.get_mut(..taps).ok_or(Error::OperandShape)?;
+    let mut columns = Columns::new(taps).ok_or(Error::OperandShape)?;
     for p in (0..plane).step_by(2) {
         // An odd last pixel computes its column twice and stores it once.
         let pair = p + 1 < plane;
-        gather(conv, p, zero, c0)?;
-        gather(conv, if pair { p + 1 } else { p }, zero, c1)?;
+        gather(conv, p, zero, staging)?;
+        columns.load(0, staging)?;
+        gather(conv, if pair { p + 1 } else { p }, zero, staging)?;
+        columns.load(1, staging)?;
         for co in (0..cout).step_by(2) {
             // An odd last channel likewise runs as its own pair.
             let co1 = if co + 1 < cout { co + 1 } else { co };
@@ -85,7 +87,7 @@ pub(super) fn convolve(conv: &Conv<'_, '_>, out: &mut [i8]) -> Result<(), Error>
             let (Some(&b0), Some(&b1)) = (base.get(co), base.get(co1)) else {
                 return Err(Error::OperandShape);
             };
-            let [s00, s01, s10, s11] = dot_2x2(ch0.filter, ch1.filter, c0, c1);
+            let [s00, s01, s10, s11] = dot_2x2(ch0.filter, ch1.filter, &columns);
             let mut store = |c: usize, px: usize, acc: i32, b: i32, q| {
                 let o = out.get_mut(c * plane + px).ok_or(Error::OperandShape)?;
                 *o = conv.params.requantize(b.wrapping_add(acc), q);
