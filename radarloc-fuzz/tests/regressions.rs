@@ -15,7 +15,9 @@ fn every_kept_crash_now_runs() {
     for t in std::fs::read_dir(&dir).unwrap() {
         let t = t.unwrap();
         let name = t.file_name().into_string().unwrap();
-        let run = target(&name).unwrap_or_else(|| panic!("no target {name}")).run;
+        let run = target(&name)
+            .unwrap_or_else(|| panic!("no target {name}"))
+            .run;
         for input in std::fs::read_dir(t.path()).unwrap() {
             let input = std::fs::read(input.unwrap().path()).unwrap();
             let _ = run(&input);

@@ -30,12 +30,83 @@ fn check(
 const MAX_ROW: usize = crate::MAX_GRID_WIDTH as usize;
 
 /// How a pool folds cells: the empty value, a cell into a column
-/// accumulator, two accumulators together.
-#[derive(Clone, Copy)]
-struct Fold<A> {
-    seed: A,
-    add: fn(A, i8) -> A,
-    merge: fn(A, A) -> A,
+/// accumulator, two accumulators together, the result of `count` cells.
+/// A trait, not function pointers: each pool's loops are compiled with its
+/// operations inlined (through pointers they were calls, ~130 instructions
+/// an output on the M4).
+trait Fold {
+    type Acc: Copy;
+    const SEED: Self::Acc;
+    fn add(acc: Self::Acc, v: i8) -> Self::Acc;
+    fn merge(a: Self::Acc, b: Self::Acc) -> Self::Acc;
+    fn finish(acc: Self::Acc, count: usize) -> i8;
+}
+
+/// Max pool cells.
+struct Max;
+
+impl Fold for Max {
+    type Acc = i8;
+    const SEED: i8 = i8::MIN;
+    #[inline(always)]
+    fn add(acc: i8, v: i8) -> i8 {
+        acc.max(v)
+    }
+    #[inline(always)]
+    fn merge(a: i8, b: i8) -> i8 {
+        a.max(b)
+    }
+    #[inline(always)]
+    fn finish(acc: i8, _: usize) -> i8 {
+        acc
+    }
+}
+
+/// Average pool cells, summed in i16 (a window of up to 15 × 15 cells of
+/// ±128 fits).
+struct Sum16;
+
+impl Fold for Sum16 {
+    type Acc = i16;
+    const SEED: i16 = 0;
+    #[inline(always)]
+    fn add(acc: i16, v: i8) -> i16 {
+        acc.wrapping_add(i16::from(v))
+    }
+    #[inline(always)]
+    fn merge(a: i16, b: i16) -> i16 {
+        a.wrapping_add(b)
+    }
+    #[inline(always)]
+    fn finish(acc: i16, count: usize) -> i8 {
+        mean(i32::from(acc), count)
+    }
+}
+
+/// Average pool cells of larger windows, summed in i32.
+struct Sum32;
+
+impl Fold for Sum32 {
+    type Acc = i32;
+    const SEED: i32 = 0;
+    #[inline(always)]
+    fn add(acc: i32, v: i8) -> i32 {
+        acc.wrapping_add(i32::from(v))
+    }
+    #[inline(always)]
+    fn merge(a: i32, b: i32) -> i32 {
+        a.wrapping_add(b)
+    }
+    #[inline(always)]
+    fn finish(acc: i32, count: usize) -> i8 {
+        mean(acc, count)
+    }
+}
+
+/// The rounded mean of `count` cells summing to `sum`.
+#[inline(always)]
+fn mean(sum: i32, count: usize) -> i8 {
+    clamp_s8(rounded_mean(sum, count as i32), -128, 127)
 }
 
 /// A pool as two passes per output row, as CMSIS-NN's `arm_max_pool_s8`
@@ -43,21 +114,19 @@ struct Fold<A> {
 /// (`add`, a tight loop over whole rows: no per-tap bounds), then each
 /// output takes its columns' span of it (`merge`, `finish` with the cell
 /// count). Max and sum are order-free, so the bits are the plain loop's.
-fn pool_s8<A: Copy>(
+fn pool_s8<F: Fold>(
     input: &[i8],
     in_dims: Dims,
     window: Window,
     out: &mut [i8],
     out_dims: Dims,
-    Fold { seed, add, merge }: Fold<A>,
-    finish: impl Fn(A, usize) -> i8,
 ) -> Result<(), Error> {
     check(input, in_dims, window, out, out_dims)?;
     let (iw, ow) = (in_dims.w, out_dims.w);
     if in_dims.plane() == 0 || out_dims.plane() == 0 {
         return Ok(());
     }
-    let mut column = [seed; MAX_ROW];
+    let mut column = [F::SEED; MAX_ROW];
     let column = column.get_mut(..iw).ok_or(Error::OperandShape)?;
     // `max(1)`: the sizes are non-zero (checked above), but a zero chunk
     // size would be a panic path the no-panic link check finds.
@@ -67,10 +136,16 @@ fn pool_s8<A: Copy>(
     {
         for (oy, out_row) in out_plane.chunks_exact_mut(ow.max(1)).enumerate() {
             let (y0, y1) = window.span(oy, in_dims.h);
-            column.fill(seed);
-            for row in plane.chunks_exact(iw.max(1)).take(y1).skip(y0) {
+            let mut rows = plane.chunks_exact(iw.max(1)).take(y1).skip(y0);
+            // The first row initializes the column (no separate fill).
+            if let Some(first) = rows.next() {
+                for (c, &v) in column.iter_mut().zip(first) {
+                    *c = F::add(F::SEED, v);
+                }
+            }
+            for row in rows {
                 for (c, &v) in column.iter_mut().zip(row) {
-                    *c = add(*c, v);
+                    *c = F::add(*c, v);
                 }
             }
             let rows = y1.saturating_sub(y0);
@@ -78,18 +153,16 @@ fn pool_s8<A: Copy>(
             // attention and transition pools): one chunk per output.
             if window.pad == 0 && window.stride == window.k && ow * window.k <= iw {
                 for (o, cells) in out_row.iter_mut().zip(column.chunks_exact(window.k.max(1))) {
-                    *o = finish(
-                        cells.iter().fold(seed, |a, &c| merge(a, c)),
-                        rows * window.k,
-                    );
+                    let acc = cells.iter().fold(F::SEED, |a, &c| F::merge(a, c));
+                    *o = F::finish(acc, rows * window.k);
                 }
                 continue;
             }
             for (ox, o) in out_row.iter_mut().enumerate() {
                 let (x0, x1) = window.span(ox, iw);
                 let cells = column.get(x0..x1).unwrap_or(&[]);
-                let acc = cells.iter().fold(seed, |a, &c| merge(a, c));
-                *o = finish(acc, rows * cells.len());
+                let acc = cells.iter().fold(F::SEED, |a, &c| F::merge(a, c));
+                *o = F::finish(acc, rows * cells.len());
             }
         }
     }
@@ -104,26 +177,11 @@ pub fn max_pool_s8(
     out: &mut [i8],
     out_dims: Dims,
 ) -> Result<(), Error> {
-    let max: fn(i8, i8) -> i8 = Ord::max;
-    pool_s8(
-        input,
-        in_dims,
-        window,
-        out,
-        out_dims,
-        Fold {
-            seed: i8::MIN,
-            add: max,
-            merge: max,
-        },
-        |m, _| m,
-    )
+    pool_s8::<Max>(input, in_dims, window, out, out_dims)
 }
 
 /// Average pool over `window`: the sum over the cells inside the input
-/// divided by their count, rounded half away from zero. Column sums are
-/// i16 (a window of up to 15 × 15 cells of ±128 fits); larger windows
-/// sum in i32.
+/// divided by their count, rounded half away from zero.
 pub fn avgpool_s8(
     input: &[i8],
     in_dims: Dims,
@@ -131,32 +189,10 @@ pub fn avgpool_s8(
     out: &mut [i8],
     out_dims: Dims,
 ) -> Result<(), Error> {
-    let mean = |sum: i32, count: usize| clamp_s8(rounded_mean(sum, count as i32), -128, 127);
     if window.k <= 15 {
-        let add: fn(i16, i8) -> i16 = |a, v| a + i16::from(v);
-        let merge: fn(i16, i16) -> i16 = |a, b| a + b;
-        pool_s8(
-            input,
-            in_dims,
-            window,
-            out,
-            out_dims,
-            Fold {
-                seed: 0,
-                add,
-                merge,
-            },
-            |s, n| mean(i32::from(s), n),
-        )
+        pool_s8::<Sum16>(input, in_dims, window, out, out_dims)
     } else {
-        let add: fn(i32, i8) -> i32 = |a, v| a.wrapping_add(i32::from(v));
-        let merge: fn(i32, i32) -> i32 = i32::wrapping_add;
-        let fold = Fold {
-            seed: 0,
-            add,
-            merge,
-        };
-        pool_s8(input, in_dims, window, out, out_dims, fold, mean)
+        pool_s8::<Sum32>(input, in_dims, window, out, out_dims)
     }
 }
 

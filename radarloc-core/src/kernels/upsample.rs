@@ -31,23 +31,31 @@ pub fn upsample2x_s8(
     for (q, t) in (-128i32..).zip(table.iter_mut()) {
         *t = params.requantize(q + params.input_offset, quant.pair());
     }
-    let lookup = |v: i8| {
-        table
-            .get((i32::from(v) + 128) as usize)
-            .copied()
-            .unwrap_or(0)
-    };
+    // `v as u8 ^ 0x80` is `v + 128`: a u8 indexes 256 entries, no check.
+    let lookup = |v: i8| table[usize::from(v as u8 ^ 0x80)];
+    let (iw, ow) = (in_dims.w, out_dims.w);
     for (x, y) in input
         .chunks_exact(ip.max(1))
         .zip(out.chunks_exact_mut(op.max(1)))
     {
-        for (oy, out_row) in y.chunks_exact_mut(out_dims.w.max(1)).enumerate() {
-            let row = (oy / 2) * in_dims.w;
-            let Some(in_row) = x.get(row..row + in_dims.w) else {
+        // Output rows 2i and 2i + 1 both repeat input row i: the first is
+        // written from the table (each value twice, one halfword store),
+        // the second copied from it.
+        for (iy, rows) in y.chunks_mut(2 * ow.max(1)).enumerate() {
+            let Some(in_row) = x.get(iy * iw..iy * iw + iw) else {
                 return Err(Error::OperandShape);
             };
-            for (pair, &v) in out_row.chunks_mut(2).zip(in_row) {
-                pair.fill(lookup(v));
+            let (first, second) = rows.split_at_mut(ow.min(rows.len()));
+            let (pairs, odd) = first.as_chunks_mut::<2>();
+            for (pair, &v) in pairs.iter_mut().zip(in_row) {
+                let t = lookup(v);
+                *pair = [t, t];
+            }
+            if let (Some(o), Some(&v)) = (odd.first_mut(), in_row.get(pairs.len())) {
+                *o = lookup(v);
+            }
+            if let Some(src) = first.get(..second.len()) {
+                second.copy_from_slice(src);
             }
         }
     }

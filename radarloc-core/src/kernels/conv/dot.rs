@@ -75,9 +75,12 @@ impl Columns {
                     pair.copy_from_slice(&[even, odd]);
                 }
             }
+            // A loop of constant length: `copy_from_slice` of 0–3 bytes was
+            // a `memcpy` call per pixel.
             let dst = self.tails.get_mut(pixel).ok_or(Error::OperandShape)?;
-            let dst = dst.get_mut(..tail.len()).ok_or(Error::OperandShape)?;
-            dst.copy_from_slice(tail);
+            for (i, d) in dst.iter_mut().enumerate() {
+                *d = tail.get(i).copied().unwrap_or(0);
+            }
         }
         Ok(())
     }

@@ -140,6 +140,13 @@ fn gather(conv: &Conv<'_, '_>, p: usize, zero: i8, column: &mut [i8]) -> Result<
             _ => {}
         }
     }
+    let inside_rows = ky_lo..ky_hi;
+    let inside_cols = lo..hi;
+    match k {
+        3 => return gather_border::<3>(conv, first, inside_rows, inside_cols, zero, column),
+        7 => return gather_border::<7>(conv, first, inside_rows, inside_cols, zero, column),
+        _ => {}
+    }
     let mut rows = column.chunks_exact_mut(k.max(1));
     for part in conv.input.parts {
         for plane in part.chunks_exact(plane_len) {
@@ -162,6 +169,44 @@ fn gather(conv: &Conv<'_, '_>, p: usize, zero: i8, column: &mut [i8]) -> Result<
                     }
                 }
                 at += iw;
+            }
+        }
+    }
+    Ok(())
+}
+
+/// [`gather`] for a `K × K` patch that overlaps the padding: patch rows
+/// `rows` and columns `cols` are inside the image, starting at `first` in
+/// every plane. Every loop has the constant trip count `K`, so the rows are
+/// built in registers (the general loops' variable-length fills became
+/// `memset` calls, ~20 instructions each for 3 bytes).
+fn gather_border<const K: usize>(
+    conv: &Conv<'_, '_>,
+    first: usize,
+    rows: core::ops::Range<usize>,
+    cols: core::ops::Range<usize>,
+    zero: i8,
+    column: &mut [i8],
+) -> Result<(), Error> {
+    let iw = conv.input.w;
+    let plane_len = (conv.input.h * iw).max(1);
+    let mut out = column.as_chunks_mut::<K>().0.iter_mut();
+    for part in conv.input.parts {
+        for plane in part.chunks_exact(plane_len) {
+            let mut at = first;
+            for ky in 0..K {
+                let row = out.next().ok_or(Error::OperandShape)?;
+                let mut r = [zero; K];
+                if rows.contains(&ky) {
+                    for (kx, t) in r.iter_mut().enumerate() {
+                        if cols.contains(&kx) {
+                            let src = (at + kx).checked_sub(cols.start);
+                            *t = src.and_then(|i| plane.get(i)).copied().unwrap_or(zero);
+                        }
+                    }
+                    at += iw;
+                }
+                *row = r;
             }
         }
     }
