@@ -2,19 +2,19 @@
 
 /// gemmlowp `SaturatingRoundingDoublingHighMul`: `round(a·b / 2³¹)`, the one
 /// overflowing case (`i32::MIN²`) saturated.
+///
+/// gemmlowp nudges by `2³⁰` or `1 − 2³⁰` by sign and truncates toward
+/// zero; both halves of that round ties toward +∞, which is one floor:
+/// `(a·b + 2³⁰) >> 31` for every product. On a Cortex-M4 that is `SMULL`
+/// and four ALU instructions, against a dozen for the two-sided form.
 #[inline(always)]
 pub fn saturating_rounding_doubling_high_mul(a: i32, b: i32) -> i32 {
-    let overflow = a == i32::MIN && b == i32::MIN;
-    let ab = i64::from(a) * i64::from(b);
-    let nudge: i64 = if ab >= 0 { 1 << 30 } else { 1 - (1 << 30) };
-    // |ab + nudge| < 2⁶², so the quotient fits in i32 except in the
-    // saturated case.
-    let high = ((ab + nudge) / (1i64 << 31)) as i32;
-    if overflow {
-        i32::MAX
-    } else {
-        high
+    if a == i32::MIN && b == i32::MIN {
+        return i32::MAX;
     }
+    // |a·b| ≤ 2⁶², so the sum does not overflow and the quotient fits
+    // in i32 (the one case that would not returned above).
+    ((i64::from(a) * i64::from(b) + (1 << 30)) >> 31) as i32
 }
 
 /// gemmlowp `RoundingDivideByPOT`: `x / 2^exponent` rounded half away from

@@ -393,3 +393,50 @@ fn kernels_reject_mismatched_operands() {
         Err(crate::Error::OperandShape)
     );
 }
+
+/// gemmlowp's two-sided nudge and truncation, in i128.
+fn srdhm_gemmlowp(a: i32, b: i32) -> i32 {
+    if a == i32::MIN && b == i32::MIN {
+        return i32::MAX;
+    }
+    let ab = i128::from(a) * i128::from(b);
+    let nudge = if ab >= 0 {
+        1i128 << 30
+    } else {
+        1 - (1i128 << 30)
+    };
+    ((ab + nudge) / (1i128 << 31)) as i32
+}
+
+proptest! {
+    #[test]
+    fn srdhm_is_gemmlowps(a in any::<i32>(), b in any::<i32>()) {
+        prop_assert_eq!(saturating_rounding_doubling_high_mul(a, b), srdhm_gemmlowp(a, b));
+    }
+}
+
+#[test]
+fn srdhm_ties_and_extremes_are_gemmlowps() {
+    // Products at and around ±2³⁰·(2k + 1), the rounding ties.
+    let cases = [
+        (1 << 15, 1 << 15),
+        (-(1 << 15), 1 << 15),
+        ((1 << 15) + 1, 1 << 15),
+        (-(1 << 15) - 1, 1 << 15),
+        (3 << 15, 1 << 15),
+        (-(3 << 15), 1 << 15),
+        (i32::MIN, i32::MAX),
+        (i32::MAX, i32::MAX),
+        (i32::MIN, 1),
+        (i32::MIN, -1),
+        (-1, 1),
+        (1, -1),
+    ];
+    for (a, b) in cases {
+        assert_eq!(
+            saturating_rounding_doubling_high_mul(a, b),
+            srdhm_gemmlowp(a, b),
+            "{a} × {b}"
+        );
+    }
+}
