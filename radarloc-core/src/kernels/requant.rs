@@ -83,3 +83,48 @@ pub(super) fn requantize(
 pub(super) fn clamp_s8(v: i32, min: i32, max: i32) -> i8 {
     v.max(min).min(max).clamp(-128, 127) as i8
 }
+
+/// One output channel's requantization, decoded once per layer: the
+/// accumulator's base (bias and any folded offset term), the Q31
+/// multiplier and the shift split into its left and right parts, as
+/// [`multiply_by_quantized_multiplier`] splits it on every call. A kernel
+/// that requantizes many outputs per channel reads these 12 bytes instead
+/// of re-deriving them from the blob's words for every output.
+#[derive(Clone, Copy, Debug, Default)]
+pub(super) struct ChannelRequant {
+    /// Added to the accumulator first (wrapping).
+    pub base: i32,
+    multiplier: i32,
+    /// The left part of the shift (`0..=30`).
+    left: u8,
+    /// The right part of the shift (`0..=31`).
+    right: u8,
+}
+
+impl ChannelRequant {
+    /// The channel with accumulator base `base` and (multiplier, shift).
+    pub(super) fn new(base: i32, (multiplier, shift): (i32, i32)) -> Self {
+        Self {
+            base,
+            multiplier,
+            left: shift.clamp(0, 30) as u8,
+            right: (-shift).clamp(0, 31) as u8,
+        }
+    }
+
+    /// `clamp(MBQM(base + acc) + output_offset)`: the bits of
+    /// [`requantize`] with the same base, multiplier and shift.
+    #[inline(always)]
+    pub(super) fn apply(&self, acc: i32, offset: i32, min: i32, max: i32) -> i8 {
+        let x = self
+            .base
+            .wrapping_add(acc)
+            .wrapping_shl(u32::from(self.left));
+        let high = saturating_rounding_doubling_high_mul(x, self.multiplier);
+        clamp_s8(
+            rounding_divide_by_pot(high, i32::from(self.right)).wrapping_add(offset),
+            min,
+            max,
+        )
+    }
+}

@@ -13,17 +13,22 @@
 //! This is the layout of CMSIS-NN's `arm_convolve_s8` (im2col columns,
 //! `arm_nn_mat_mult_kernel_s8_s16`); the dot products are [`super::dot`].
 
-use super::super::params::Window;
+use super::super::params::{Activation, OffsetParams, Window};
+use super::super::requant::ChannelRequant;
 use super::dot::{dot_2x2, Columns};
 use super::{Channel, Conv};
 use crate::error::Error;
 
-/// Taps (`cin·k²`) a column holds: two columns are 1 KiB of stack. MICRO's
-/// largest patch is 432 (3×3 over 48 channels).
+/// Taps (`cin·k²`) a column holds: the staging column and the two
+/// pre-split ones ([`super::dot::Columns`]) are 2.5 KiB of stack with the
+/// `dsp` feature. MICRO's largest patch is 432 (3×3 over 48 channels).
 pub(super) const MAX_TAPS: usize = 512;
 
-/// Output channels whose `off·Σ w` fit the stack table (512 B).
-pub(super) const MAX_COUT: usize = 128;
+/// Output channels whose decoded requantization fits the stack table
+/// (12 B each: 768 B). MICRO's widest convolution has 64 (transition 2);
+/// a wider one runs tiled. 128 took the firmware's stack to 7.6 KiB, too
+/// near its 8 KiB budget.
+pub(super) const MAX_COUT: usize = 64;
 
 /// Fewest output channels, and fewest taps, for which gathering the
 /// columns pays; below them the tiled schedule was cheaper on the
@@ -58,16 +63,26 @@ pub(super) fn convolve(conv: &Conv<'_, '_>, out: &mut [i8]) -> Result<(), Error>
     let plane = conv.out.plane();
     let cout = conv.out.c;
     let zero = pad_value(conv).ok_or(Error::OperandShape)?;
-    // bias + off·Σ w per channel.
-    let mut base = [0i32; MAX_COUT];
-    let base = base.get_mut(..cout).ok_or(Error::OperandShape)?;
-    for (co, b) in base.iter_mut().enumerate() {
-        let Channel { filter, bias, .. } = conv.channel(co)?;
+    // Per channel: bias + off·Σ w and the requantization, decoded once.
+    let mut channels = [ChannelRequant::default(); MAX_COUT];
+    let channels = channels.get_mut(..cout).ok_or(Error::OperandShape)?;
+    for (co, c) in channels.iter_mut().enumerate() {
+        let Channel {
+            filter,
+            bias,
+            quant,
+        } = conv.channel(co)?;
         let sum = filter
             .iter()
             .fold(0i32, |s, &x| s.wrapping_add(i32::from(x)));
-        *b = bias.wrapping_add(sum.wrapping_mul(conv.params.input_offset));
+        let base = bias.wrapping_add(sum.wrapping_mul(conv.params.input_offset));
+        *c = ChannelRequant::new(base, quant);
     }
+    let OffsetParams {
+        output_offset,
+        activation: Activation { min, max },
+        ..
+    } = conv.params;
     // Each pixel's patch is gathered here, then laid out for the dot
     // product (`Columns::load`).
     let mut staging = [0i8; MAX_TAPS];
@@ -83,21 +98,21 @@ pub(super) fn convolve(conv: &Conv<'_, '_>, out: &mut [i8]) -> Result<(), Error>
         for co in (0..cout).step_by(2) {
             // An odd last channel likewise runs as its own pair.
             let co1 = if co + 1 < cout { co + 1 } else { co };
-            let (ch0, ch1) = (conv.channel(co)?, conv.channel(co1)?);
-            let (Some(&b0), Some(&b1)) = (base.get(co), base.get(co1)) else {
+            let (w0, w1) = (conv.filter_row(co)?, conv.filter_row(co1)?);
+            let (Some(q0), Some(q1)) = (channels.get(co), channels.get(co1)) else {
                 return Err(Error::OperandShape);
             };
-            let [s00, s01, s10, s11] = dot_2x2(ch0.filter, ch1.filter, &columns);
-            let mut store = |c: usize, px: usize, acc: i32, b: i32, q| {
+            let [s00, s01, s10, s11] = dot_2x2(w0, w1, &columns);
+            let mut store = |c: usize, px: usize, acc: i32, q: &ChannelRequant| {
                 let o = out.get_mut(c * plane + px).ok_or(Error::OperandShape)?;
-                *o = conv.params.requantize(b.wrapping_add(acc), q);
+                *o = q.apply(acc, output_offset, min, max);
                 Ok::<(), Error>(())
             };
-            store(co, p, s00, b0, ch0.quant)?;
-            store(co1, p, s10, b1, ch1.quant)?;
+            store(co, p, s00, q0)?;
+            store(co1, p, s10, q1)?;
             if pair {
-                store(co, p + 1, s01, b0, ch0.quant)?;
-                store(co1, p + 1, s11, b1, ch1.quant)?;
+                store(co, p + 1, s01, q0)?;
+                store(co1, p + 1, s11, q1)?;
             }
         }
     }
