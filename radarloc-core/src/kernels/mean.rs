@@ -16,10 +16,25 @@ pub fn mean_s8(
     if groups == 0 || input.len() != groups * n {
         return Err(Error::OperandShape);
     }
+    // Σ_g (x_g + off) = Σ_g x_g + groups·off.
+    let base = (groups as i32).wrapping_mul(params.input_offset);
+    let mut parts = input.chunks_exact(n.max(1));
+    if let (3, Some(a), Some(b), Some(c)) = (groups, parts.next(), parts.next(), parts.next()) {
+        // UNet++'s mean of its three decoder outputs: three slices in step
+        // (the strided loop of the general case was ~85 instructions an
+        // output on the M4).
+        for (y, ((&a, &b), &c)) in out.iter_mut().zip(a.iter().zip(b).zip(c)) {
+            let acc = base.wrapping_add(i32::from(a) + i32::from(b) + i32::from(c));
+            *y = params.requantize(acc, quant.pair());
+        }
+        return Ok(());
+    }
     for (i, y) in out.iter_mut().enumerate() {
-        let acc = input.iter().skip(i).step_by(n.max(1)).fold(0i32, |a, &v| {
-            a.wrapping_add(i32::from(v) + params.input_offset)
-        });
+        let acc = input
+            .iter()
+            .skip(i)
+            .step_by(n.max(1))
+            .fold(base, |a, &v| a.wrapping_add(i32::from(v)));
         *y = params.requantize(acc, quant.pair());
     }
     Ok(())
