@@ -25,6 +25,8 @@
 
 mod affine;
 mod conv;
+#[cfg(all(feature = "dsp", target_arch = "arm"))]
+mod dsp;
 mod elementwise;
 mod fully_connected;
 mod mean;

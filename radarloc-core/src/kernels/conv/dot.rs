@@ -120,36 +120,11 @@ fn portable(w0: &[i8], w1: &[i8], c0: &[i8], c1: &[i8], s: [i32; 4]) -> [i32; 4]
 }
 
 #[cfg(all(feature = "dsp", target_arch = "arm"))]
-#[allow(unsafe_code)] // three register-only DSP instructions, nothing else
+#[allow(unsafe_code)] // one loop of loads and DSP multiply-accumulates
 mod dsp {
+    pub(super) use super::super::super::dsp::{halves, word};
     use super::Columns;
     use core::arch::asm;
-
-    /// Four bytes as the word a little-endian load gives.
-    #[inline(always)]
-    pub(super) fn word(&[b0, b1, b2, b3]: &[i8; 4]) -> u32 {
-        u32::from_le_bytes([b0 as u8, b1 as u8, b2 as u8, b3 as u8])
-    }
-
-    /// `(sxtb16(x), sxtb16(x ror 8))`: bytes (0, 2) and (1, 3) as halfwords.
-    #[inline(always)]
-    pub(super) fn halves(x: u32) -> (u32, u32) {
-        let (even, odd): (u32, u32);
-        // SAFETY: SXTB16 reads and writes registers only: no memory, no
-        // stack, no flags.
-        unsafe {
-            asm!(
-                "sxtb16 {e}, {x}",
-                "sxtb16 {o}, {x}, ror #8",
-                x = in(reg) x,
-                // Written before `x` is read again: not `lateout`.
-                e = out(reg) even,
-                o = lateout(reg) odd,
-                options(pure, nomem, nostack, preserves_flags)
-            );
-        }
-        (even, odd)
-    }
 
     /// The quads of a 2 × 2 block: `s[0] += w0·c0`, `s[1] += w0·c1`,
     /// `s[2] += w1·c0`, `s[3] += w1·c1` over `min(w0.len(), w1.len(),
