@@ -31,8 +31,8 @@ pub fn upsample2x_s8(
     for (q, t) in (-128i32..).zip(table.iter_mut()) {
         *t = params.requantize(q + params.input_offset, quant.pair());
     }
-    // `v as u8 ^ 0x80` is `v + 128`: a u8 indexes 256 entries, no check.
-    let lookup = |v: i8| table[usize::from(v as u8 ^ 0x80)];
+    // `v as u8 ^ 0x80` is `v + 128`: below 256, so the check folds away.
+    let lookup = |v: i8| table.get(usize::from(v as u8 ^ 0x80)).copied().unwrap_or(0);
     let (iw, ow) = (in_dims.w, out_dims.w);
     for (x, y) in input
         .chunks_exact(ip.max(1))
