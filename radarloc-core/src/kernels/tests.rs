@@ -145,58 +145,143 @@ fn conv_case() -> impl Strategy<Value = ConvCase> {
         )
 }
 
+/// The 3 × 3 / stride 1 / padding 1 layers the direct schedule takes: the
+/// widths it is compiled for, three or more output channels.
+fn direct_case() -> impl Strategy<Value = ConvCase> {
+    (
+        (1usize..6, 0usize..4, 3usize..14),
+        (
+            1usize..7,
+            prop_oneof![Just(4usize), Just(8), Just(16), Just(32), Just(64)],
+        ),
+        (-128i32..128, -128i32..128, any::<bool>(), any::<u64>()),
+    )
+        .prop_map(|((c0, c1, cout), (h, w), (zi, zo, relu, seed))| ConvCase {
+            cin: [c0, c1],
+            cout,
+            h,
+            w,
+            k: 3,
+            stride: 1,
+            pad: 1,
+            zi,
+            zo,
+            relu,
+            seed,
+        })
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(200))]
 
     #[test]
     fn convolve_matches_plain_loops(c in conv_case()) {
-        let (h, w, k) = (c.h, c.w, c.k);
-        let cin = c.cin[0] + c.cin[1];
-        let parts: Vec<Vec<i8>> = c.cin.iter().enumerate().map(|(i, &n)| noise(c.seed + i as u64, n * h * w)).collect();
-        let filter = noise(c.seed ^ 0xF1, c.cout * cin * k * k);
-        let bias: Vec<i32> = noise(c.seed ^ 0xB1, c.cout).iter().map(|&b| b as i32 * 97).collect();
-        let (m, s) = quant(c.seed ^ 0x51, c.cout);
-        let win = Window { k, stride: c.stride, pad: c.pad };
-        let (oh, ow) = (win.out_size(h), win.out_size(w));
-        let q = PerChannelQuant { multiplier: LeI32s::new(&m).unwrap(), shift: LeI32s::new(&s).unwrap() };
-        let bias_bytes = le(&bias);
-        // Every schedule against the plain loops.
-        let outs: Vec<Vec<i8>> = [conv::Schedule::Auto, conv::Schedule::Im2col, conv::Schedule::Tiled].iter().map(|&schedule| {
-            let mut out = vec![0i8; c.cout * oh * ow];
-            conv::convolve_s8_with(
-                schedule,
-                &ConvInput { parts: [&parts[0], &parts[1]], h, w },
-                OffsetParams::new(c.zi, c.zo, c.relu), win, &filter, LeI32s::new(&bias_bytes).unwrap(), q,
-                &mut out, Dims::new(c.cout, oh, ow),
-            ).unwrap();
-            out
-        }).collect();
-        prop_assert_eq!(&outs[0], &outs[1]);
-        prop_assert_eq!(&outs[0], &outs[2]);
-        let out = &outs[0];
-        let planes: Vec<&[i8]> = parts.iter().flat_map(|p| p.chunks_exact(h * w)).collect();
-        for co in 0..c.cout {
-            for oy in 0..oh {
-                for ox in 0..ow {
-                    let mut acc = bias[co];
-                    for (ci, plane) in planes.iter().enumerate() {
-                        for ky in 0..k {
-                            for kx in 0..k {
-                                let iy = (oy * c.stride + ky) as isize - c.pad as isize;
-                                let ix = (ox * c.stride + kx) as isize - c.pad as isize;
-                                if iy < 0 || ix < 0 || iy >= h as isize || ix >= w as isize { continue; }
-                                let x = plane[iy as usize * w + ix as usize] as i32;
-                                acc += filter[((co * cin + ci) * k + ky) * k + kx] as i32 * (x - c.zi);
+        check_convolution(&c)?;
+    }
+
+    #[test]
+    fn direct_schedule_matches_plain_loops(c in direct_case()) {
+        check_convolution(&c)?;
+    }
+}
+
+/// Every schedule of `c` against the plain loops.
+fn check_convolution(c: &ConvCase) -> Result<(), TestCaseError> {
+    let (h, w, k) = (c.h, c.w, c.k);
+    let cin = c.cin[0] + c.cin[1];
+    let parts: Vec<Vec<i8>> = c
+        .cin
+        .iter()
+        .enumerate()
+        .map(|(i, &n)| noise(c.seed + i as u64, n * h * w))
+        .collect();
+    let filter = noise(c.seed ^ 0xF1, c.cout * cin * k * k);
+    let bias: Vec<i32> = noise(c.seed ^ 0xB1, c.cout)
+        .iter()
+        .map(|&b| b as i32 * 97)
+        .collect();
+    let (m, s) = quant(c.seed ^ 0x51, c.cout);
+    let win = Window {
+        k,
+        stride: c.stride,
+        pad: c.pad,
+    };
+    let (oh, ow) = (win.out_size(h), win.out_size(w));
+    let q = PerChannelQuant {
+        multiplier: LeI32s::new(&m).unwrap(),
+        shift: LeI32s::new(&s).unwrap(),
+    };
+    let bias_bytes = le(&bias);
+    // Every schedule against the plain loops.
+    let outs: Vec<Vec<i8>> = [
+        conv::Schedule::Auto,
+        conv::Schedule::Im2col,
+        conv::Schedule::Tiled,
+        conv::Schedule::Direct,
+    ]
+    .iter()
+    .map(|&schedule| {
+        let mut out = vec![0i8; c.cout * oh * ow];
+        conv::convolve_s8_with(
+            schedule,
+            &ConvInput {
+                parts: [&parts[0], &parts[1]],
+                h,
+                w,
+            },
+            OffsetParams::new(c.zi, c.zo, c.relu),
+            win,
+            &filter,
+            LeI32s::new(&bias_bytes).unwrap(),
+            q,
+            &mut out,
+            Dims::new(c.cout, oh, ow),
+        )
+        .unwrap();
+        out
+    })
+    .collect();
+    prop_assert_eq!(&outs[0], &outs[1]);
+    prop_assert_eq!(&outs[0], &outs[2]);
+    prop_assert_eq!(&outs[0], &outs[3]);
+    let out = &outs[0];
+    let planes: Vec<&[i8]> = parts.iter().flat_map(|p| p.chunks_exact(h * w)).collect();
+    for co in 0..c.cout {
+        for oy in 0..oh {
+            for ox in 0..ow {
+                let mut acc = bias[co];
+                for (ci, plane) in planes.iter().enumerate() {
+                    for ky in 0..k {
+                        for kx in 0..k {
+                            let iy = (oy * c.stride + ky) as isize - c.pad as isize;
+                            let ix = (ox * c.stride + kx) as isize - c.pad as isize;
+                            if iy < 0 || ix < 0 || iy >= h as isize || ix >= w as isize {
+                                continue;
                             }
+                            let x = plane[iy as usize * w + ix as usize] as i32;
+                            acc += filter[((co * cin + ci) * k + ky) * k + kx] as i32 * (x - c.zi);
                         }
                     }
-                    let (mm, ss) = (q.get(co).unwrap().0, q.get(co).unwrap().1);
-                    let want = requant_ref(acc, mm, ss, c.zo, if c.relu { c.zo } else { -128 });
-                    prop_assert_eq!(out[(co * oh + oy) * ow + ox], want, "co {} oy {} ox {}", co, oy, ox);
                 }
+                let (mm, ss) = (q.get(co).unwrap().0, q.get(co).unwrap().1);
+                let want = requant_ref(acc, mm, ss, c.zo, if c.relu { c.zo } else { -128 });
+                prop_assert_eq!(
+                    out[(co * oh + oy) * ow + ox],
+                    want,
+                    "co {} oy {} ox {}",
+                    co,
+                    oy,
+                    ox
+                );
             }
         }
     }
+    Ok(())
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(200))]
+
 
     #[test]
     fn pools_match_plain_loops(c in 1usize..4, h in 2usize..19, w in 2usize..19, k in 2usize..4, stride in 1usize..3, pad in 0usize..2, seed in any::<u64>()) {

@@ -41,17 +41,26 @@ pub(super) struct Columns {
 }
 
 impl Columns {
-    /// Empty columns of `len` taps (`None` past [`MAX_TAPS`]).
-    pub(super) fn new(len: usize) -> Option<Self> {
-        (len <= MAX_TAPS).then_some(Self {
-            #[cfg(not(all(feature = "dsp", target_arch = "arm")))]
-            taps: [[0; MAX_TAPS]; 2],
-            #[cfg(all(feature = "dsp", target_arch = "arm"))]
-            quads: [[0; 4]; MAX_TAPS / 4],
-            #[cfg(all(feature = "dsp", target_arch = "arm"))]
-            tails: [[0; 4]; 2],
-            len,
-        })
+    /// No columns yet.
+    const EMPTY: Self = Self {
+        #[cfg(not(all(feature = "dsp", target_arch = "arm")))]
+        taps: [[0; MAX_TAPS]; 2],
+        #[cfg(all(feature = "dsp", target_arch = "arm"))]
+        quads: [[0; 4]; MAX_TAPS / 4],
+        #[cfg(all(feature = "dsp", target_arch = "arm"))]
+        tails: [[0; 4]; 2],
+        len: 0,
+    };
+
+    /// Empty columns of `len` taps (at most [`MAX_TAPS`]: more are cut
+    /// there, and [`Columns::load`] then refuses every column). From a
+    /// constant: a struct literal was built in one 2 KiB stack slot and
+    /// copied into another, doubling the schedule's frame.
+    #[inline(always)]
+    pub(super) fn new(len: usize) -> Self {
+        let mut c = Self::EMPTY;
+        c.len = len.min(MAX_TAPS + 1);
+        c
     }
 
     /// Stores `taps` (`len` of them) as pixel `pixel`'s column (0 or 1).

@@ -57,7 +57,9 @@ fn pad_value(conv: &Conv<'_, '_>) -> Option<i8> {
     i8::try_from(conv.params.input_offset.checked_neg()?).ok()
 }
 
-/// Runs the im2col schedule on checked operands.
+/// Runs the im2col schedule on checked operands. Not inlined: its columns
+/// (2.5 KiB) are a frame of its own, not added to the direct schedule's.
+#[inline(never)]
 pub(super) fn convolve(conv: &Conv<'_, '_>, out: &mut [i8]) -> Result<(), Error> {
     let taps = conv.taps;
     let plane = conv.out.plane();
@@ -87,7 +89,7 @@ pub(super) fn convolve(conv: &Conv<'_, '_>, out: &mut [i8]) -> Result<(), Error>
     // product (`Columns::load`).
     let mut staging = [0i8; MAX_TAPS];
     let staging = staging.get_mut(..taps).ok_or(Error::OperandShape)?;
-    let mut columns = Columns::new(taps).ok_or(Error::OperandShape)?;
+    let mut columns = Columns::new(taps);
     for p in (0..plane).step_by(2) {
         // An odd last pixel computes its column twice and stores it once.
         let pair = p + 1 < plane;

@@ -1,23 +1,30 @@
 //! `convolve_s8`: 2-D convolution over the channel concatenation of up to
 //! two CHW inputs, per-channel requantization.
 //!
-//! Two schedules compute the same bits (wrapping sums in any order, see the
-//! [kernels](super) docs); [`convolve_s8`] validates the operands once and
-//! picks one:
+//! Three schedules compute the same bits (wrapping sums in any order, see
+//! the [kernels](super) docs); [`convolve_s8`] validates the operands once
+//! and picks one:
 //!
-//! - [`im2col`] gathers the patches of two output pixels into two `i16`
-//!   columns and takes 2 × 2 blocks of dot products with register
-//!   accumulators, as CMSIS-NN's `arm_nn_mat_mult_kernel_s8_s16` lays them
-//!   out. Used where a patch fits its columns (`cin·k² ≤`
-//!   [`im2col::MAX_TAPS`]) and the layer is large enough for the gathering
-//!   to pay ([`im2col::MIN_COUT`], [`im2col::MIN_TAPS`]): all but two
-//!   convolutions of MICRO.
+//! - [`direct`] takes the 3 × 3 / stride 1 / padding 1 layers (every 3 × 3
+//!   of MICRO but its 1-channel first node): per output row a padded strip
+//!   of the three input rows, and 2 × 2 blocks (two channels, two pixels)
+//!   whose taps are word loads from the strip: no per-pixel gather.
+//! - [`im2col`] gathers the patches of two output pixels into two columns
+//!   and takes 2 × 2 blocks of dot products with register accumulators, as
+//!   CMSIS-NN's `arm_nn_mat_mult_kernel_s8_s16` lays them out. Used where
+//!   a patch fits its columns (`cin·k² ≤` [`im2col::MAX_TAPS`]) and the
+//!   layer is large enough for the gathering to pay ([`im2col::MIN_COUT`],
+//!   [`im2col::MIN_TAPS`]): MICRO's 1 × 1 convolutions and its 7 × 7 stem.
 //! - [`tiled`] accumulates blocks of output pixels in memory, one tap at a
 //!   time over contiguous input. No size limit.
+//!
+//! Each runs in a stack frame of its own (not inlined here), so the
+//! deepest is the largest of the three, not their sum.
 //!
 //! Padding taps contribute nothing, as the reference defines. Control flow
 //! depends on the shapes only, never on the data.
 
+mod direct;
 mod dot;
 mod im2col;
 mod tiled;
@@ -136,8 +143,13 @@ struct Channel<'b> {
 /// Which loop nest computes the convolution.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(crate) enum Schedule {
-    /// [`im2col`] where it pays, else [`tiled`].
+    /// [`direct`] where it runs, else [`im2col`] where it pays, else
+    /// [`tiled`].
     Auto,
+    /// [`direct`] wherever it can run, else as `Auto` (tests compare the
+    /// schedules).
+    #[cfg_attr(not(test), allow(dead_code))]
+    Direct,
     /// [`im2col`] wherever it can run (tests compare the schedules).
     #[cfg_attr(not(test), allow(dead_code))]
     Im2col,
@@ -200,8 +212,11 @@ pub(crate) fn convolve_s8_with(
         out: out_dims,
     }
     .checked(out.len())?;
+    if matches!(schedule, Schedule::Auto | Schedule::Direct) && direct::applies(&conv) {
+        return direct::convolve(&conv, out);
+    }
     let use_im2col = match schedule {
-        Schedule::Auto => im2col::pays(&conv),
+        Schedule::Auto | Schedule::Direct => im2col::pays(&conv),
         Schedule::Im2col => im2col::applies(&conv),
         Schedule::Tiled => false,
     };

@@ -53,7 +53,9 @@ fn valid_span(
     (lo, hi.max(lo))
 }
 
-/// Runs the tiled schedule on checked operands.
+/// Runs the tiled schedule on checked operands. Not inlined: its
+/// accumulator block is a frame of its own.
+#[inline(never)]
 pub(super) fn convolve(conv: &Conv<'_, '_>, out: &mut [i8]) -> Result<(), Error> {
     let Conv {
         input,
