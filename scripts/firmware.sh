@@ -7,12 +7,15 @@
 #      (with the DSP convolution and with the portable one).
 #   2. Conformance: examples/conformance on QEMU mps2-an386 (Cortex-M4F) and
 #      mps2-an500 (Cortex-M7) with the core's `dsp` feature (SXTB16/SMLAD),
-#      and on mps2-an505 (Cortex-M33, thumbv8m.main) with the portable
-#      kernels: every layer's CRC and the pose bits must equal
+#      and on mps2-an505 (Cortex-M33, thumbv8m.main) twice: with its DSP
+#      extension (target-cpu cortex-m33) and the dsp kernels, and with the
+#      portable kernels: every layer's CRC and the pose bits must equal
 #      fixtures/golden (written by `radarloc golden`).
 #   3. A mutated build (one expected CRC flipped) must fail and name op 37.
 #   4. The cost table: instructions per stage (-icount shift=7), flash/RAM
-#      from llvm-size, stack high-water mark by painting.
+#      from llvm-size, stack high-water mark by painting; then the M4F's
+#      per-op costs by op class next to CMSIS-NN's on the same shapes
+#      (scripts/cmsis-compare.sh, docs/cmsis-nn-micro.tsv).
 set -euo pipefail
 cd "$(dirname "$0")/../tests/firmware"
 
@@ -48,6 +51,14 @@ echo "== conformance on mps2-an505 (cortex-m33, portable kernels)"
 run_on cortex-m33 mps2-an505 "$elf33/conformance" | tee target/conformance-mps2-an505.log
 grep -q '^PASS$' target/conformance-mps2-an505.log
 grep -q '^cost data-independent=yes$' target/conformance-mps2-an505.log
+# The M33 with its DSP extension (target-cpu cortex-m33 has it): the dsp
+# kernels, as on the M4F/M7.
+CARGO_TARGET_DIR=target/m33dsp CARGO_TARGET_THUMBV8M_MAIN_NONE_EABIHF_RUSTFLAGS="-C target-cpu=cortex-m33" \
+  cargo build --release --example conformance --target thumbv8m.main-none-eabihf
+echo "== conformance on mps2-an505 (cortex-m33 with DSP, dsp kernels)"
+run_on cortex-m33 mps2-an505 target/m33dsp/thumbv8m.main-none-eabihf/release/examples/conformance | tee target/conformance-mps2-an505-dsp.log
+grep -q '^PASS$' target/conformance-mps2-an505-dsp.log
+grep -q '^cost data-independent=yes$' target/conformance-mps2-an505-dsp.log
 
 echo "== a one-bit mismatch is caught and named"
 CARGO_TARGET_DIR=target/mutate cargo build --release --example conformance --features mutate
@@ -71,18 +82,19 @@ m33=target/conformance-mps2-an505.log
 echo
 echo "## MICRO on emulated Cortex-M (one scan; identical for every fixture scan)"
 echo
-echo "| stage | instructions (M4F, an386) | instructions (M7, an500) | instructions (M33, an505) | ms at 168 MHz (M4) | ms at 480 MHz (M7) |"
-echo "| --- | ---: | ---: | ---: | ---: | ---: |"
+m33d=target/conformance-mps2-an505-dsp.log
+echo "| stage | instructions (M4F, an386) | instructions (M7, an500) | instructions (M33 + DSP, an505) | instructions (M33 portable, an505) | ms at 168 MHz (M4) | ms at 480 MHz (M7) |"
+echo "| --- | ---: | ---: | ---: | ---: | ---: | ---: |"
 for s in conversion attention encoder head total; do
-  a=$(stage $m4 $s); b=$(stage $m7 $s); c=$(stage $m33 $s)
-  echo "| $s | $a | $b | $c | $(ms "$a" 168) | $(ms "$b" 480) |"
+  a=$(stage $m4 $s); b=$(stage $m7 $s); d=$(stage $m33d $s); c=$(stage $m33 $s)
+  echo "| $s | $a | $b | $d | $c | $(ms "$a" 168) | $(ms "$b" 480) |"
 done
 total=$(stage $m4 total)
 ratio() { awk -v n="$total" -v f="$1" 'BEGIN { printf "%.2f", n / (f * 1e3) / 250 }'; }
-echo "| budget (4 Hz radar) | | | | 250.0 ($(ratio 168)× the budget) | 250.0 ($(ratio 480)× the budget) |"
+echo "| budget (4 Hz radar) | | | | | 250.0 ($(ratio 168)× the budget) | 250.0 ($(ratio 480)× the budget) |"
 filt() { sed -n 's/^cost filter predict+update=\([0-9]*\)/\1/p' "$1"; }
-a=$(filt $m4); b=$(filt $m7); c=$(filt $m33)
-echo "| pose filter (one predict + update) | $a | $b | $c | $(ms "$a" 168) | $(ms "$b" 480) |"
+a=$(filt $m4); b=$(filt $m7); d=$(filt $m33d); c=$(filt $m33)
+echo "| pose filter (one predict + update) | $a | $b | $d | $c | $(ms "$a" 168) | $(ms "$b" 480) |"
 echo
 p=$elf/no_panic
 c=$elf/conformance
@@ -90,3 +102,7 @@ echo "| program | flash: .text | flash: .rodata | RAM: .data | RAM: .bss | stack
 echo "| --- | ---: | ---: | ---: | ---: | ---: |"
 echo "| integration (examples/no_panic: blob, LUT, buffers) | $(section $p .text) | $(section $p .rodata) | $(section $p .data) | $(section $p .bss) | – |"
 echo "| conformance (+ 4 scans, vectors, semihosting) | $(section $c .text) | $(section $c .rodata) | $(section $c .data) | $(section $c .bss) | $(sed -n 's/^stack high-water=\([0-9]*\) bytes/\1/p' $m4) |"
+echo
+echo "## Against CMSIS-NN on the M4F (the same 90 layer shapes; docs/cmsis-nn-micro.tsv)"
+echo
+bash ../../scripts/cmsis-compare.sh "$PWD/$m4"
