@@ -67,6 +67,10 @@ pub struct StreamingConverter<'l, 'b> {
     /// the turn when crossover wraps them onto (last row, row 0).
     deferred: [usize; 8],
     report: TurnReport,
+    /// Bins of a row the table reads ([`PolarLut::bins_read`]): only these
+    /// are kept, so a push copies 1.6 KB of a 3.8 KB Navtech row (the
+    /// copies were half the conversion's instructions on a Cortex-M4).
+    bins_read: usize,
 }
 
 impl<'l, 'b> StreamingConverter<'l, 'b> {
@@ -86,6 +90,7 @@ impl<'l, 'b> StreamingConverter<'l, 'b> {
                 actual: rows.len(),
             });
         }
+        let bins_read = lut.bins_read();
         let mut conv = Self {
             lut,
             crossover,
@@ -95,6 +100,7 @@ impl<'l, 'b> StreamingConverter<'l, 'b> {
             cursor: [0; 8],
             deferred: [0; 8],
             report: TurnReport::default(),
+            bins_read,
         };
         conv.reset();
         Ok(conv)
@@ -153,13 +159,16 @@ impl<'l, 'b> StreamingConverter<'l, 'b> {
         self.report.record(k, &row, &geometry);
         self.emit_ready(k, row.power);
 
-        // `rows` is 2·bins long (checked in `new`) and `power` bins long.
-        if let Some(prev) = self.rows.get_mut(..bins) {
-            prev.copy_from_slice(row.power);
+        // `rows` is 2·bins long (checked in `new`) and `power` bins long;
+        // bins past `bins_read` are never read, so never kept.
+        let used = self.bins_read.min(bins);
+        if let (Some(prev), Some(src)) = (self.rows.get_mut(..used), row.power.get(..used)) {
+            prev.copy_from_slice(src);
         }
         if k == 0 {
-            if let Some(first) = self.rows.get_mut(bins..2 * bins) {
-                first.copy_from_slice(row.power);
+            let first = self.rows.get_mut(bins..bins + used);
+            if let (Some(first), Some(src)) = (first, row.power.get(..used)) {
+                first.copy_from_slice(src);
             }
         }
         self.received = k + 1;

@@ -374,6 +374,22 @@ impl<'a> PolarLut<'a> {
         self.exceptions
     }
 
+    /// Range bins a conversion through this table can read: one past the
+    /// farthest bilinear tap of any entry or exception (at most the
+    /// geometry's bins). A streaming converter keeps only these of each
+    /// row: the grid's corners reach 68 m, a 3 768-bin Navtech row 163 m.
+    pub fn bins_read(&self) -> usize {
+        let far = self
+            .entries
+            .iter()
+            .map(|e| e.range_q5())
+            .chain((0..self.exception_count()).filter_map(|k| Some(self.exception(k)?.range_q5)))
+            .max()
+            .unwrap_or(0);
+        // Taps at bins `far >> 5` and one more.
+        ((far >> 5) as usize + 2).min(usize::from(self.geometry.range_bins))
+    }
+
     /// Number of exceptions.
     pub const fn exception_count(&self) -> usize {
         self.exceptions.len() / 2
