@@ -114,6 +114,25 @@ pub(super) fn dot_2x2(w0: &[i8], w1: &[i8], columns: &Columns) -> [i32; 4] {
     }
 }
 
+/// [`dot_2x2`] for the channel pairs `(2k, 2k + 1)`, `k < acc.len()`, of
+/// `filter` (rows of `taps`): `acc[k]` gets their block. With the `dsp`
+/// feature one assembly loop walks every pair (the per-pair Rust around
+/// [`dot_2x2`] was ~130 instructions a block, as much as the MACs of a
+/// short 1 × 1 row). Rows past the filter leave their blocks zero.
+pub(super) fn pairs_2x2(filter: &[i8], taps: usize, columns: &Columns, acc: &mut [[i32; 4]]) {
+    #[cfg(all(feature = "dsp", target_arch = "arm"))]
+    if taps.is_multiple_of(4) && dsp::pairs_2x2(filter, taps, columns, acc) {
+        return;
+    }
+    let mut rows = filter.chunks_exact(taps.max(1));
+    for a in acc.iter_mut() {
+        *a = match (rows.next(), rows.next()) {
+            (Some(w0), Some(w1)) => dot_2x2(w0, w1, columns),
+            _ => [0; 4],
+        };
+    }
+}
+
 /// The plain loop, from the accumulators `s`.
 #[inline(always)]
 fn portable(w0: &[i8], w1: &[i8], c0: &[i8], c1: &[i8], s: [i32; 4]) -> [i32; 4] {
@@ -198,6 +217,100 @@ mod dsp {
             );
         }
         *s = [s00, s01, s10, s11];
+    }
+
+    /// [`super::pairs_2x2`] for `taps` a multiple of 4: `false` (nothing
+    /// written) if the operands do not cover `acc.len()` pairs.
+    ///
+    /// The loop of [`quads_2x2`] inside a loop over the pairs, which keeps
+    /// its state (block pointer, column start, row length, pairs left) in
+    /// 16 bytes of stack: the 12 registers are taken. 16 instructions a
+    /// pair around the quads.
+    pub(super) fn pairs_2x2(
+        filter: &[i8],
+        taps: usize,
+        columns: &Columns,
+        acc: &mut [[i32; 4]],
+    ) -> bool {
+        let n = taps / 4;
+        let pairs = acc.len();
+        if n == 0 || pairs == 0 || n > columns.quads.len() || filter.len() < 2 * pairs * taps {
+            return false;
+        }
+        let quads = columns.quads.as_ptr();
+        let p0 = filter.as_ptr();
+        // SAFETY: pair k reads rows 2k and 2k + 1 of `filter` (taps bytes
+        // each, inside: 2·pairs·taps ≤ len, checked) in words from `p0`
+        // (advanced to the next pair's first row after each pair) and
+        // `p1 = p0 + taps`, and the first `n` column quads (16 bytes each,
+        // inside `columns.quads`: checked); it writes the `pairs` blocks of
+        // `acc` (16 bytes each) through the block pointer. The stack
+        // scratch is allocated and freed inside the block (no calls in
+        // between). Unaligned LDR is allowed on Armv7E-M / Armv8-M
+        // Mainline; LDRD/STRD go to the word-aligned quads and blocks.
+        unsafe {
+            asm!(
+                "sub sp, sp, #16",
+                "str {w02}, [sp]",
+                "str {pc}, [sp, #4]",
+                "str {w13}, [sp, #8]",
+                "str {c0}, [sp, #12]",
+                "3:",
+                "movs {s00}, #0",
+                "movs {s01}, #0",
+                "movs {s10}, #0",
+                "movs {s11}, #0",
+                "2:",
+                "ldr {w13}, [{p0}], #4",
+                "sxtb16 {w02}, {w13}",
+                "sxtb16 {w13}, {w13}, ror #8",
+                "ldrd {c0}, {c1}, [{pc}]",
+                "smlad {s00}, {w02}, {c0}, {s00}",
+                "smlad {s00}, {w13}, {c1}, {s00}",
+                "ldrd {c0}, {c1}, [{pc}, #8]",
+                "smlad {s01}, {w02}, {c0}, {s01}",
+                "smlad {s01}, {w13}, {c1}, {s01}",
+                "ldr {w13}, [{p1}], #4",
+                "sxtb16 {w02}, {w13}",
+                "sxtb16 {w13}, {w13}, ror #8",
+                "smlad {s11}, {w02}, {c0}, {s11}",
+                "smlad {s11}, {w13}, {c1}, {s11}",
+                "ldrd {c0}, {c1}, [{pc}], #16",
+                "smlad {s10}, {w02}, {c0}, {s10}",
+                "smlad {s10}, {w13}, {c1}, {s10}",
+                "cmp {pc}, {end}",
+                "bne 2b",
+                // Store the block, rewind the columns, step to the next pair
+                // (its first row starts where this pair's second ended).
+                "ldr {w02}, [sp]",
+                "strd {s00}, {s01}, [{w02}]",
+                "strd {s10}, {s11}, [{w02}, #8]",
+                "add {w02}, {w02}, #16",
+                "str {w02}, [sp]",
+                "ldr {pc}, [sp, #4]",
+                "ldr {w02}, [sp, #8]",
+                "mov {p0}, {p1}",
+                "add {p1}, {p1}, {w02}",
+                "ldr {w02}, [sp, #12]",
+                "subs {w02}, {w02}, #1",
+                "str {w02}, [sp, #12]",
+                "bne 3b",
+                "add sp, sp, #16",
+                p0 = inout(reg) p0 => _,
+                p1 = inout(reg) p0.wrapping_add(taps) => _,
+                pc = inout(reg) quads => _,
+                end = in(reg) quads.wrapping_add(n),
+                s00 = out(reg) _,
+                s01 = out(reg) _,
+                s10 = out(reg) _,
+                s11 = out(reg) _,
+                w02 = inout(reg) acc.as_mut_ptr() => _,
+                w13 = inout(reg) taps => _,
+                c0 = inout(reg) pairs => _,
+                c1 = out(reg) _,
+            );
+        }
+        true
     }
 
     #[inline(always)]

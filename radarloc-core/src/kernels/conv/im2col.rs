@@ -15,7 +15,7 @@
 
 use super::super::params::{Activation, OffsetParams, Window};
 use super::super::requant::ChannelRequant;
-use super::dot::{dot_2x2, Columns};
+use super::dot::{dot_2x2, pairs_2x2, Columns};
 use super::{Channel, Conv};
 use crate::error::Error;
 
@@ -85,6 +85,9 @@ pub(super) fn convolve(conv: &Conv<'_, '_>, out: &mut [i8]) -> Result<(), Error>
         activation: Activation { min, max },
         ..
     } = conv.params;
+    let filter = conv.filter.get(..cout * taps).ok_or(Error::OperandShape)?;
+    // Blocks of one pixel pair (four accumulators per channel pair).
+    let mut acc = [[0i32; 4]; MAX_COUT / 2];
     // Each pixel's patch is gathered here, then laid out for the dot
     // product (`Columns::load`).
     let mut staging = [0i8; MAX_TAPS];
@@ -97,24 +100,31 @@ pub(super) fn convolve(conv: &Conv<'_, '_>, out: &mut [i8]) -> Result<(), Error>
         columns.load(0, staging)?;
         gather(conv, if pair { p + 1 } else { p }, zero, staging)?;
         columns.load(1, staging)?;
-        for co in (0..cout).step_by(2) {
-            // An odd last channel likewise runs as its own pair.
-            let co1 = if co + 1 < cout { co + 1 } else { co };
-            let (w0, w1) = (conv.filter_row(co)?, conv.filter_row(co1)?);
-            let (Some(q0), Some(q1)) = (channels.get(co), channels.get(co1)) else {
-                return Err(Error::OperandShape);
-            };
-            let [s00, s01, s10, s11] = dot_2x2(w0, w1, &columns);
-            let mut store = |c: usize, px: usize, acc: i32, q: &ChannelRequant| {
-                let o = out.get_mut(c * plane + px).ok_or(Error::OperandShape)?;
-                *o = q.apply(acc, output_offset, min, max);
-                Ok::<(), Error>(())
-            };
-            store(co, p, s00, q0)?;
-            store(co1, p, s10, q1)?;
+        // Every full channel pair's block, then the requantizations.
+        let pairs = cout / 2;
+        let blocks = acc.get_mut(..pairs).ok_or(Error::OperandShape)?;
+        pairs_2x2(filter, taps, &columns, blocks);
+        let mut store = |co: usize, px: usize, v: i32| {
+            if let (Some(o), Some(q)) = (out.get_mut(co * plane + px), channels.get(co)) {
+                *o = q.apply(v, output_offset, min, max);
+            }
+        };
+        for (k, &[s00, s01, s10, s11]) in blocks.iter().enumerate() {
+            store(2 * k, p, s00);
+            store(2 * k + 1, p, s10);
             if pair {
-                store(co, p + 1, s01, q0)?;
-                store(co1, p + 1, s11, q1)?;
+                store(2 * k, p + 1, s01);
+                store(2 * k + 1, p + 1, s11);
+            }
+        }
+        if cout % 2 == 1 {
+            // An odd last channel runs as a pair with itself.
+            let co = cout - 1;
+            let w = filter.get(co * taps..).ok_or(Error::OperandShape)?;
+            let [s00, s01, ..] = dot_2x2(w, w, &columns);
+            store(co, p, s00);
+            if pair {
+                store(co, p + 1, s01);
             }
         }
     }
