@@ -107,14 +107,6 @@ impl<'b> Conv<'_, 'b> {
         Ok(self)
     }
 
-    /// Output channel `co`'s filter row (`taps` weights).
-    #[inline(always)]
-    fn filter_row(&self, co: usize) -> Result<&'b [i8], Error> {
-        self.filter
-            .get(co * self.taps..(co + 1) * self.taps)
-            .ok_or(Error::OperandShape)
-    }
-
     /// Output channel `co`'s operands.
     #[inline(always)]
     fn channel(&self, co: usize) -> Result<Channel<'b>, Error> {
