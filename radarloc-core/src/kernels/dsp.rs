@@ -72,3 +72,24 @@ pub(super) fn sadd16(a: u32, b: u32) -> u32 {
     }
     r
 }
+
+/// The byte-wise signed maximum of `a` and `b` (SSUB8 sets a GE flag per
+/// byte lane, SEL takes `a`'s lanes where it is set).
+#[inline(always)]
+pub(super) fn max_s8x4(a: u32, b: u32) -> u32 {
+    let r: u32;
+    // SAFETY: SSUB8 and SEL read and write registers only; the GE flags
+    // SSUB8 sets are read by the SEL right after it, in the same block,
+    // and by nothing else. No memory, no stack.
+    unsafe {
+        asm!(
+            "ssub8 {r}, {a}, {b}",
+            "sel {r}, {a}, {b}",
+            a = in(reg) a,
+            b = in(reg) b,
+            r = out(reg) r,
+            options(pure, nomem, nostack)
+        );
+    }
+    r
+}

@@ -40,6 +40,13 @@ trait Fold {
     fn add(acc: Self::Acc, v: i8) -> Self::Acc;
     fn merge(a: Self::Acc, b: Self::Acc) -> Self::Acc;
     fn finish(acc: Self::Acc, count: usize) -> i8;
+    /// Folds a whole input row into the column accumulator.
+    #[inline(always)]
+    fn add_row(column: &mut [Self::Acc], row: &[i8]) {
+        for (c, &v) in column.iter_mut().zip(row) {
+            *c = Self::add(*c, v);
+        }
+    }
 }
 
 /// Max pool cells.
@@ -59,6 +66,20 @@ impl Fold for Max {
     #[inline(always)]
     fn finish(acc: i8, _: usize) -> i8 {
         acc
+    }
+    /// With the `dsp` feature, four lanes a step (SSUB8/SEL).
+    #[cfg(all(feature = "dsp", target_arch = "arm"))]
+    #[inline(always)]
+    fn add_row(column: &mut [i8], row: &[i8]) {
+        use super::dsp::{max_s8x4, word};
+        let (quads, tail) = column.as_chunks_mut::<4>();
+        let (row_quads, row_tail) = row.as_chunks::<4>();
+        for (c, r) in quads.iter_mut().zip(row_quads) {
+            *c = max_s8x4(word(c), word(r)).to_le_bytes().map(|b| b as i8);
+        }
+        for (c, &v) in tail.iter_mut().zip(row_tail) {
+            *c = (*c).max(v);
+        }
     }
 }
 
@@ -144,14 +165,20 @@ fn pool_s8<F: Fold>(
                 }
             }
             for row in rows {
-                for (c, &v) in column.iter_mut().zip(row) {
-                    *c = F::add(*c, v);
-                }
+                F::add_row(column, row);
             }
             let rows = y1.saturating_sub(y0);
             // Non-overlapping windows inside the row (2 × 2 / 2: the
             // attention and transition pools): one chunk per output.
             if window.pad == 0 && window.stride == window.k && ow * window.k <= iw {
+                if window.k == 2 && rows == 2 {
+                    // 2 × 2 / 2: pairs, and a count of 4 the optimizer
+                    // divides by with shifts.
+                    for (o, &[a, b]) in out_row.iter_mut().zip(column.as_chunks::<2>().0) {
+                        *o = F::finish(F::merge(a, b), 4);
+                    }
+                    continue;
+                }
                 for (o, cells) in out_row.iter_mut().zip(column.chunks_exact(window.k.max(1))) {
                     let acc = cells.iter().fold(F::SEED, |a, &c| F::merge(a, c));
                     *o = F::finish(acc, rows * window.k);
@@ -161,7 +188,12 @@ fn pool_s8<F: Fold>(
             for (ox, o) in out_row.iter_mut().enumerate() {
                 let (x0, x1) = window.span(ox, iw);
                 let cells = column.get(x0..x1).unwrap_or(&[]);
-                let acc = cells.iter().fold(F::SEED, |a, &c| F::merge(a, c));
+                // A whole 3-wide window (all but the edges of the stem's
+                // 3 × 3 pool): three cells in registers, no loop.
+                let acc = match cells.first_chunk::<3>() {
+                    Some(&[a, b, c]) if cells.len() == 3 => F::merge(F::merge(a, b), c),
+                    _ => cells.iter().fold(F::SEED, |a, &c| F::merge(a, c)),
+                };
                 *o = F::finish(acc, rows * cells.len());
             }
         }
