@@ -104,28 +104,32 @@ pub(super) fn convolve(conv: &Conv<'_, '_>, out: &mut [i8]) -> Result<(), Error>
         let pairs = cout / 2;
         let blocks = acc.get_mut(..pairs).ok_or(Error::OperandShape)?;
         pairs_2x2(filter, taps, &columns, blocks);
-        let mut store = |co: usize, px: usize, v: i32| {
-            if let (Some(o), Some(q)) = (out.get_mut(co * plane + px), channels.get(co)) {
-                *o = q.apply(v, output_offset, min, max);
+        // Each channel's two outputs are adjacent bytes: one bounds check
+        // and a running offset a channel, no multiplication.
+        let mut at = p;
+        let mut put = |at: usize, q: &ChannelRequant, a: i32, b: i32| {
+            let a = q.apply(a, output_offset, min, max);
+            if pair {
+                let b = q.apply(b, output_offset, min, max);
+                if let Some(o) = out.get_mut(at..).and_then(|o| o.first_chunk_mut::<2>()) {
+                    *o = [a, b];
+                }
+            } else if let Some(o) = out.get_mut(at) {
+                *o = a;
             }
         };
-        for (k, &[s00, s01, s10, s11]) in blocks.iter().enumerate() {
-            store(2 * k, p, s00);
-            store(2 * k + 1, p, s10);
-            if pair {
-                store(2 * k, p + 1, s01);
-                store(2 * k + 1, p + 1, s11);
+        for (&[s00, s01, s10, s11], q) in blocks.iter().zip(channels.chunks_exact(2)) {
+            if let [q0, q1] = q {
+                put(at, q0, s00, s01);
+                put(at + plane, q1, s10, s11);
             }
+            at += 2 * plane;
         }
-        if cout % 2 == 1 {
+        if let Some(q) = channels.get(2 * pairs) {
             // An odd last channel runs as a pair with itself.
-            let co = cout - 1;
-            let w = filter.get(co * taps..).ok_or(Error::OperandShape)?;
+            let w = filter.get(2 * pairs * taps..).ok_or(Error::OperandShape)?;
             let [s00, s01, ..] = dot_2x2(w, w, &columns);
-            store(co, p, s00);
-            if pair {
-                store(co, p + 1, s01);
-            }
+            put(at, q, s00, s01);
         }
     }
     Ok(())
