@@ -105,6 +105,8 @@ fn convolve_w<const RS: usize>(conv: &Conv<'_, '_>, out: &mut [i8]) -> Result<()
         Ok(ChannelRequant::new(base, conv.channel(co)?.quant))
     };
     let filter = conv.filter.get(..cout * taps).ok_or(Error::OperandShape)?;
+    // One output row's blocks of a channel pair (w ≤ 64).
+    let mut row_blocks = [[0i32; 4]; 32];
     for y in 0..h {
         fill_strip::<RS>(conv, y, zero, strip)?;
         for co in (0..cout).step_by(2) {
@@ -113,19 +115,30 @@ fn convolve_w<const RS: usize>(conv: &Conv<'_, '_>, out: &mut [i8]) -> Result<()
             let rows = Rows::new(filter, taps, co, co1)?;
             let row0 = co * plane + y * w;
             let row1 = co1 * plane + y * w;
-            for x in (0..w).step_by(2) {
-                let s = rows.block::<RS>(strip, x)?;
-                let mut store = |at: usize, acc: i32, q: &ChannelRequant| {
-                    if let Some(o) = out.get_mut(at) {
-                        *o = q.apply(acc, output_offset, min, max);
-                    }
+            // The row's blocks first, then each channel's outputs in one
+            // tight loop: its requantization stays in registers (between
+            // blocks, the 12-register assembly left none for it).
+            let blocks = row_blocks.get_mut(..w / 2).ok_or(Error::OperandShape)?;
+            for (x, b) in (0..w).step_by(2).zip(blocks.iter_mut()) {
+                *b = rows.block::<RS>(strip, x)?;
+            }
+            let mut put = |row: usize, q: &ChannelRequant, lane: usize| {
+                let Some(y) = out.get_mut(row..row + w) else {
+                    return;
                 };
-                store(row0 + x, s[0], &q0);
-                store(row1 + x, s[2], &q1);
-                if x + 1 < w {
-                    store(row0 + x + 1, s[1], &q0);
-                    store(row1 + x + 1, s[3], &q1);
+                for (o, b) in y.as_chunks_mut::<2>().0.iter_mut().zip(blocks.iter()) {
+                    let (Some(&a), Some(&c)) = (b.get(lane), b.get(lane + 1)) else {
+                        return;
+                    };
+                    *o = [
+                        q.apply(a, output_offset, min, max),
+                        q.apply(c, output_offset, min, max),
+                    ];
                 }
+            };
+            put(row0, &q0, 0);
+            if co1 != co {
+                put(row1, &q1, 2);
             }
         }
     }
