@@ -1,9 +1,11 @@
-//! MICRO inference on the host: the no_std core's interpreter beside the
-//! plain integer reference and the f32 reference, on the shipped seeded
-//! MICRO blob and a fixture scan; throughput in MACs; and the whole chain
-//! (front end + inference) per scan (README "Inference speed").
+//! MICRO inference on the host: the no_std core's interpreter (one thread)
+//! beside the plain integer reference, the f32 reference and, with the
+//! `train` feature, burn's f32 forward of the same MICRO (flex backend,
+//! both cores), on the shipped seeded MICRO blob and a fixture scan;
+//! throughput in MACs; and the whole chain (front end + inference) per
+//! scan (README "Inference speed").
 //!
-//! `cargo bench -p radarloc-host --bench inference`
+//! `cargo bench -p radarloc-host --bench inference --features train`
 
 use std::hint::black_box;
 
@@ -52,6 +54,26 @@ fn bench_inference(c: &mut Criterion) {
     group.bench_function("float_reference", |b| {
         b.iter(|| float.forward(black_box(&image)))
     });
+    #[cfg(feature = "train")]
+    {
+        use burn::prelude::{Device, Tensor, TensorData};
+        use radarloc_host::train::BurnNet;
+        let device = Device::flex();
+        let net = or_die(BurnNet::from_weights(
+            MICRO,
+            &Weights::init(&MICRO, 1),
+            &device,
+        ));
+        let w = usize::from(MICRO.input.width);
+        let pixels: Vec<f32> = image.iter().map(|&v| f32::from(v) / 255.0).collect();
+        let images: Tensor<4> = Tensor::from_data(TensorData::new(pixels, [1, 1, w, w]), &device);
+        group.bench_function("burn_f32_two_threads", |b| {
+            b.iter(|| {
+                let (p, q) = net.forward(black_box(images.clone()));
+                (p.into_data(), q.into_data())
+            })
+        });
+    }
     group.finish();
 
     let mut group = c.benchmark_group("micro_scan");
