@@ -44,14 +44,15 @@ fn check(f: &PoseFilter) {
         "{s:?}"
     );
     let c = s.covariance;
-    for i in 0..3 {
+    for (i, row) in c.iter().enumerate() {
         assert!(
-            (MIN_VARIANCE..=MAX_VARIANCE).contains(&c[i][i])
+            row.get(i)
+                .is_some_and(|v| (MIN_VARIANCE..=MAX_VARIANCE).contains(v))
                 || s.status == radarloc_core::filter::Status::Initializing,
             "{s:?}"
         );
-        for j in 0..3 {
-            assert_eq!(c[i][j].to_bits(), c[j][i].to_bits(), "asymmetric {s:?}");
+        for (j, v) in row.iter().enumerate() {
+            assert_eq!(v.to_bits(), c[j][i].to_bits(), "asymmetric {s:?}");
         }
     }
     if s.status != radarloc_core::filter::Status::Initializing {

@@ -155,7 +155,7 @@ pub fn compose(records: &[OdometryRecord], from: i64, to: i64) -> Option<Odometr
         yaw = wrap_angle(yaw + r.yaw);
         at = r.source_timestamp;
     }
-    (at == to).then(|| OdometryRecord {
+    (at == to).then_some(OdometryRecord {
         source_timestamp: to,
         destination_timestamp: from,
         x,
