@@ -41,7 +41,8 @@ pub fn upsample2x_s8(
         // Output rows 2i and 2i + 1 both repeat input row i: the first is
         // written from the table (each value twice, one halfword store),
         // the second copied from it.
-        for (iy, rows) in y.chunks_mut(2 * ow.max(1)).enumerate() {
+        // `saturating_mul`: a wrapped product could be 0, a panic path.
+        for (iy, rows) in y.chunks_mut(ow.max(1).saturating_mul(2)).enumerate() {
             let Some(in_row) = x.get(iy * iw..iy * iw + iw) else {
                 return Err(Error::OperandShape);
             };
