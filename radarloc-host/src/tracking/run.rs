@@ -196,18 +196,28 @@ impl FilterRow {
 /// The filter table (markdown), one row per sequence and `all` (errors
 /// pooled over every scan; the slowest kidnapping recovery).
 pub fn filter_table(rows: &[FilterRow], all: &FilterRow) -> String {
+    table(rows, all, true)
+}
+
+/// [`filter_table`] without the kidnapped-start column (runs without one).
+pub fn filter_table_tracking(rows: &[FilterRow], all: &FilterRow) -> String {
+    table(rows, all, false)
+}
+
+fn table(rows: &[FilterRow], all: &FilterRow, kidnap: bool) -> String {
     let mut t = String::from(
-        "| sequence | scans | raw mean / median / p95 | filtered mean / median / p95 | rotation raw → filtered | rejected | re-inits | kidnapped: scans to < 10 m |\n\
-         | --- | --- | --- | --- | --- | --- | --- | --- |\n",
+        "| sequence | scans | raw mean / median / p95 | filtered mean / median / p95 | rotation raw → filtered | rejected | re-inits |",
     );
+    t.push_str(if kidnap {
+        " kidnapped: scans to < 10 m |\n| --- | --- | --- | --- | --- | --- | --- | --- |\n"
+    } else {
+        "\n| --- | --- | --- | --- | --- | --- | --- |\n"
+    });
     for r in rows.iter().chain(std::iter::once(all)) {
         let [a, b, c] = r.raw_m;
         let [d, e, f] = r.filtered_m;
-        let k = r
-            .kidnap_scans
-            .map_or_else(|| "never".to_string(), |n| n.to_string());
         t.push_str(&format!(
-            "| {} | {} | {a:.2} / {b:.2} / {c:.2} m | {d:.2} / {e:.2} / {f:.2} m | {:.2}° → {:.2}° | {:.1} % | {} | {k} |\n",
+            "| {} | {} | {a:.2} / {b:.2} / {c:.2} m | {d:.2} / {e:.2} / {f:.2} m | {:.2}° → {:.2}° | {:.1} % | {} |",
             r.sequence,
             r.scans,
             r.rotation_deg[0],
@@ -215,6 +225,13 @@ pub fn filter_table(rows: &[FilterRow], all: &FilterRow) -> String {
             100.0 * r.rejected_share,
             r.reinitializations,
         ));
+        if kidnap {
+            let k = r
+                .kidnap_scans
+                .map_or_else(|| "never".to_string(), |n| n.to_string());
+            t.push_str(&format!(" {k} |"));
+        }
+        t.push('\n');
     }
     t
 }

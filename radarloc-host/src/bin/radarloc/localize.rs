@@ -2,6 +2,7 @@
 //! the no_std core) and `eval` (the paper's error table, plots).
 
 use std::path::PathBuf;
+use std::rc::Rc;
 use std::time::Duration;
 
 use radarloc_core::filter::{FilterConfig, FixNoise};
@@ -12,7 +13,8 @@ use radarloc_host::pose::Target;
 use radarloc_host::tools::inspect::inspect;
 use radarloc_host::tracking::odometry::OdometryNoise;
 use radarloc_host::tracking::run::{
-    filter_table, kidnapped_start, scans_to_converge, track, FilterRow, TrackConfig, Tracked,
+    filter_table, filter_table_tracking, kidnapped_start, scans_to_converge, track, FilterRow,
+    TrackConfig, Tracked,
 };
 
 use crate::common::{
@@ -59,13 +61,19 @@ impl Localize {
         )?;
         let ms = |d: Duration| d.as_secs_f64() * 1e3;
         let mut total = StageTimes::default();
-        // Per sequence (in input order): the int8 errors against the ground truth.
+        // Per sequence (in input order): the int8 errors against the ground
+        // truth, and the sequence with its scans' timestamps (the filter's).
         let mut errors: Vec<(String, SequenceResults)> = Vec::new();
+        let mut tracks: Vec<(Rc<Sequence>, Vec<i64>)> = Vec::new();
         for (path, seq) in &scans {
             let scan = RadarScan::read_png(path, RADAR)?;
             let r = loc.localize(&scan)?;
             let truth = match seq {
                 Some(s) => {
+                    match tracks.last_mut() {
+                        Some((t, ts)) if Rc::ptr_eq(t, s) => ts.push(scan.timestamp_us()),
+                        _ => tracks.push((s.clone(), vec![scan.timestamp_us()])),
+                    }
                     let g = s.pose_at(scan.timestamp_us())?;
                     let result = ScanResult::of_pose(Target::from(&g), &r.pose);
                     match errors.last_mut() {
@@ -121,7 +129,49 @@ impl Localize {
                 "\nerrors against gps/ins.csv (translation: Euclidean, rotation: 2·acos|<q, q̂>|)\n{}",
                 table(&rows(&errors))
             )?;
+            self.filtered(&bytes, &errors, &tracks)?;
         }
+        Ok(())
+    }
+
+    /// The core's pose filter over each sequence's int8 fixes with its
+    /// wheel-gyro odometry (when the blob has a calibrated fix noise and
+    /// the sequence its gt/radar_odometry.csv): the filtered column.
+    fn filtered(
+        &self,
+        blob: &[u8],
+        errors: &[(String, SequenceResults)],
+        tracks: &[(Rc<Sequence>, Vec<i64>)],
+    ) -> AnyResult<()> {
+        let Ok(cfg) = track_config(blob, None, "wheel-gyro") else {
+            outln!("(no pose filter: the blob has no calibrated fix noise)")?;
+            return Ok(());
+        };
+        let mut rows = Vec::new();
+        let (mut pooled_raw, mut pooled) = (Vec::new(), Tracked::default());
+        for ((name, r), (seq, ts)) in errors.iter().zip(tracks) {
+            let (Some(raw), Some(odo)) = (r.int8.as_deref(), seq.odometry()) else {
+                continue;
+            };
+            let cfg = TrackConfig {
+                seed: radarloc_host::tracking::fix_noise::seed_of(name),
+                ..cfg
+            };
+            let tracked = track(raw, ts, odo, &cfg, None)?;
+            rows.push(FilterRow::of(name.clone(), raw, &tracked, None));
+            pooled_raw.extend_from_slice(raw);
+            pooled.filtered.extend(tracked.filtered);
+            pooled.rejected += tracked.rejected;
+            pooled.reinitializations += tracked.reinitializations;
+        }
+        if rows.is_empty() {
+            return Ok(());
+        }
+        let all = FilterRow::of("all", &pooled_raw, &pooled, None);
+        outln!(
+            "\nthe same fixes through the core's pose filter (wheel-gyro odometry, fix noise calibrated into the blob; the kidnapped start: `eval --filter`):\n{}",
+            filter_table_tracking(&rows, &all)
+        )?;
         Ok(())
     }
 }
@@ -175,29 +225,35 @@ pub struct Eval {
     kidnap_deg: f64,
 }
 
-impl Eval {
-    /// The filter configuration: the blob's calibrated fix noise, or --fix-noise.
-    fn track_config(&self, blob: &[u8]) -> AnyResult<TrackConfig> {
-        let model = radarloc_core::Model::open(blob)?;
-        let noise = match (&self.fix_noise, model.fix_noise()) {
-            (Some(v), _) => FixNoise {
-                along_m: v[0],
-                across_m: v[1],
-                yaw_rad: v[2].to_radians(),
+/// The filter configuration of `blob`: its calibrated fix noise, or
+/// `fix_noise` (along m, across m, yaw °), with odometry noise preset
+/// `odometry_noise`.
+fn track_config(
+    blob: &[u8],
+    fix_noise: Option<&[f32]>,
+    odometry_noise: &str,
+) -> AnyResult<TrackConfig> {
+    let model = radarloc_core::Model::open(blob)?;
+    let noise =
+        match (fix_noise, model.fix_noise()) {
+            (Some(&[along_m, across_m, yaw_deg]), _) => FixNoise {
+                along_m,
+                across_m,
+                yaw_rad: yaw_deg.to_radians(),
             },
+            (Some(_), _) => return Err("--fix-noise takes three values".into()),
             (None, Some(n)) => n,
             (None, None) => return Err(
                 "the blob has no calibrated fix noise (pack --fix-noise-data): give --fix-noise"
                     .into(),
             ),
         };
-        Ok(TrackConfig {
-            filter: FilterConfig::new(noise),
-            noise: OdometryNoise::preset(&self.odometry_noise).ok_or("unknown odometry noise")?,
-            seed: 0,
-            origin: model.blob().header.translation_mean,
-        })
-    }
+    Ok(TrackConfig {
+        filter: FilterConfig::new(noise),
+        noise: OdometryNoise::preset(odometry_noise).ok_or("unknown odometry noise")?,
+        seed: 0,
+        origin: model.blob().header.translation_mean,
+    })
 }
 
 impl Eval {
@@ -234,7 +290,11 @@ impl Eval {
             Some(radarloc_host::eval::baseline::NearestNeighbour::new(&db))
         };
         let track_cfg = match (&blob, self.filter) {
-            (Some(b), true) => Some(self.track_config(b)?),
+            (Some(b), true) => Some(track_config(
+                b,
+                self.fix_noise.as_deref(),
+                &self.odometry_noise,
+            )?),
             _ => None,
         };
         let mut filter_rows = Vec::new();
