@@ -266,11 +266,11 @@ mod dsp {
     use crate::error::Error;
     use core::arch::asm;
 
-    /// One 3-tap row of the block: the strip word at `[pin + $row]`, then
-    /// channel 1's and channel 0's filter words. `$split` names the
-    /// rotation that puts taps 0 and 2 in `ke` (the other gives `ko`
-    /// with tap 1 in half `$mid`), `$x0`/`$x1` the middle tap's
-    /// multiply-accumulates for pixels x and x + 1.
+    /// One 3-tap row of the block: the strip word at `[pin + $row]` split
+    /// into `e` (taps at x − 1, x + 1) and `o` (x, x + 2), then channel 1's
+    /// and channel 0's filter words. `$ror_e` / `$ror_o` are the rotations
+    /// that put weights 0 and 2 in `ke` and weight 1 in `ko`, `$x0` / `$x1`
+    /// the middle tap's multiply-accumulates for pixels x and x + 1.
     macro_rules! row {
         ($row:literal, $ror_e:literal, $ror_o:literal, $x0:literal, $x1:literal) => {
             concat!(
@@ -280,31 +280,47 @@ mod dsp {
                 "sxtb16 {e}, {o}\n",
                 "sxtb16 {o}, {o}, ror #8\n",
                 "ldr {ko}, [{pw}, {off1}]\n",
-                "sxtb16 {ke}, {ko}",
-                $ror_e,
-                "\n",
-                "sxtb16 {ko}, {ko}",
-                $ror_o,
-                "\n",
-                "smlad {s10}, {ke}, {e}, {s10}\n",
-                $x0,
-                " {s10}, {ko}, {o}, {s10}\n",
-                "smlad {s11}, {ke}, {o}, {s11}\n",
-                $x1,
-                " {s11}, {ko}, {e}, {s11}\n",
+                taps!("{s10}", "{s11}", $ror_e, $ror_o, $x0, $x1),
                 "ldr {ko}, [{pw}], #3\n",
+                taps!("{s00}", "{s01}", $ror_e, $ror_o, $x0, $x1),
+            )
+        };
+    }
+
+    /// One channel's three taps of a row for both pixels, its filter word
+    /// in `ko`: split, then the outer taps by `SMLAD` and the middle one by
+    /// `$x0` / `$x1` into accumulators `$a` (pixel x) and `$b` (x + 1).
+    macro_rules! taps {
+        ($a:literal, $b:literal, $ror_e:literal, $ror_o:literal, $x0:literal, $x1:literal) => {
+            concat!(
                 "sxtb16 {ke}, {ko}",
                 $ror_e,
                 "\n",
                 "sxtb16 {ko}, {ko}",
                 $ror_o,
                 "\n",
-                "smlad {s00}, {ke}, {e}, {s00}\n",
+                "smlad ",
+                $a,
+                ", {ke}, {e}, ",
+                $a,
+                "\n",
                 $x0,
-                " {s00}, {ko}, {o}, {s00}\n",
-                "smlad {s01}, {ke}, {o}, {s01}\n",
+                " ",
+                $a,
+                ", {ko}, {o}, ",
+                $a,
+                "\n",
+                "smlad ",
+                $b,
+                ", {ke}, {o}, ",
+                $b,
+                "\n",
                 $x1,
-                " {s01}, {ko}, {e}, {s01}\n",
+                " ",
+                $b,
+                ", {ko}, {e}, ",
+                $b,
+                "\n",
             )
         };
     }

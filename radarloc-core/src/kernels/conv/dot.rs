@@ -154,6 +154,36 @@ mod dsp {
     use super::Columns;
     use core::arch::asm;
 
+    /// The quads of one 2 × 2 block (label `2`): per quad, each filter
+    /// word loaded and split, the pixel pair's four pre-split column words
+    /// (the last load post-increments), eight `SMLAD`s; until `pc` is `end`.
+    macro_rules! quad_loop {
+        () => {
+            concat!(
+                "2:\n",
+                "ldr {w13}, [{p0}], #4\n",
+                "sxtb16 {w02}, {w13}\n",
+                "sxtb16 {w13}, {w13}, ror #8\n",
+                "ldrd {c0}, {c1}, [{pc}]\n",
+                "smlad {s00}, {w02}, {c0}, {s00}\n",
+                "smlad {s00}, {w13}, {c1}, {s00}\n",
+                "ldrd {c0}, {c1}, [{pc}, #8]\n",
+                "smlad {s01}, {w02}, {c0}, {s01}\n",
+                "smlad {s01}, {w13}, {c1}, {s01}\n",
+                "ldr {w13}, [{p1}], #4\n",
+                "sxtb16 {w02}, {w13}\n",
+                "sxtb16 {w13}, {w13}, ror #8\n",
+                "smlad {s11}, {w02}, {c0}, {s11}\n",
+                "smlad {s11}, {w13}, {c1}, {s11}\n",
+                "ldrd {c0}, {c1}, [{pc}], #16\n",
+                "smlad {s10}, {w02}, {c0}, {s10}\n",
+                "smlad {s10}, {w13}, {c1}, {s10}\n",
+                "cmp {pc}, {end}\n",
+                "bne 2b",
+            )
+        };
+    }
+
     /// The quads of a 2 × 2 block: `s[0] += w0·c0`, `s[1] += w0·c1`,
     /// `s[2] += w1·c0`, `s[3] += w1·c1` over `min(w0.len(), w1.len(),
     /// quads.len())` quads.
@@ -181,26 +211,7 @@ mod dsp {
         // beyond those `cmp` sets, which nothing reads after it.
         unsafe {
             asm!(
-                "2:",
-                "ldr {w13}, [{p0}], #4",
-                "sxtb16 {w02}, {w13}",
-                "sxtb16 {w13}, {w13}, ror #8",
-                "ldrd {c0}, {c1}, [{pc}]",
-                "smlad {s00}, {w02}, {c0}, {s00}",
-                "smlad {s00}, {w13}, {c1}, {s00}",
-                "ldrd {c0}, {c1}, [{pc}, #8]",
-                "smlad {s01}, {w02}, {c0}, {s01}",
-                "smlad {s01}, {w13}, {c1}, {s01}",
-                "ldr {w13}, [{p1}], #4",
-                "sxtb16 {w02}, {w13}",
-                "sxtb16 {w13}, {w13}, ror #8",
-                "smlad {s11}, {w02}, {c0}, {s11}",
-                "smlad {s11}, {w13}, {c1}, {s11}",
-                "ldrd {c0}, {c1}, [{pc}], #16",
-                "smlad {s10}, {w02}, {c0}, {s10}",
-                "smlad {s10}, {w13}, {c1}, {s10}",
-                "cmp {pc}, {end}",
-                "bne 2b",
+                quad_loop!(),
                 p0 = inout(reg) w0.as_ptr() => _,
                 p1 = inout(reg) w1.as_ptr() => _,
                 pc = inout(reg) quads.as_ptr() => _,
@@ -260,26 +271,7 @@ mod dsp {
                 "movs {s01}, #0",
                 "movs {s10}, #0",
                 "movs {s11}, #0",
-                "2:",
-                "ldr {w13}, [{p0}], #4",
-                "sxtb16 {w02}, {w13}",
-                "sxtb16 {w13}, {w13}, ror #8",
-                "ldrd {c0}, {c1}, [{pc}]",
-                "smlad {s00}, {w02}, {c0}, {s00}",
-                "smlad {s00}, {w13}, {c1}, {s00}",
-                "ldrd {c0}, {c1}, [{pc}, #8]",
-                "smlad {s01}, {w02}, {c0}, {s01}",
-                "smlad {s01}, {w13}, {c1}, {s01}",
-                "ldr {w13}, [{p1}], #4",
-                "sxtb16 {w02}, {w13}",
-                "sxtb16 {w13}, {w13}, ror #8",
-                "smlad {s11}, {w02}, {c0}, {s11}",
-                "smlad {s11}, {w13}, {c1}, {s11}",
-                "ldrd {c0}, {c1}, [{pc}], #16",
-                "smlad {s10}, {w02}, {c0}, {s10}",
-                "smlad {s10}, {w13}, {c1}, {s10}",
-                "cmp {pc}, {end}",
-                "bne 2b",
+                quad_loop!(),
                 // Store the block, rewind the columns, step to the next pair
                 // (its first row starts where this pair's second ended).
                 "ldr {w02}, [sp]",
