@@ -19,7 +19,8 @@ if ! cargo +nightly miri --version >/dev/null 2>&1; then
   fi
 fi
 echo "== Miri, Stacked Borrows: the C API robustness tests"
-cargo +nightly miri test -p radarloc-capi --test robustness -- --test-threads 1
+# `soft-float`: libm's x86 sqrt is inline assembly, which Miri does not run.
+cargo +nightly miri test -p radarloc-capi --features radarloc-core/soft-float --test robustness -- --test-threads 1
 # Tree Borrows is slower here (the three tests: 28 min on this machine, 16
 # of them CPU, all passing): CI runs the two that validate one blob;
 # RADARLOC_MIRI_TREE=all adds the re-init test (three validations).
@@ -27,4 +28,4 @@ echo "== Miri, Tree Borrows: the C API robustness tests"
 filter=(status_name lengths)
 [ "${RADARLOC_MIRI_TREE:-}" = all ] && filter=()
 MIRIFLAGS="-Zmiri-tree-borrows" \
-  cargo +nightly miri test -p radarloc-capi --test robustness -- --test-threads 1 "${filter[@]}"
+  cargo +nightly miri test -p radarloc-capi --features radarloc-core/soft-float --test robustness -- --test-threads 1 "${filter[@]}"
