@@ -26,7 +26,14 @@ pub fn saturating_rounding_doubling_high_mul(a: i32, b: i32) -> i32 {
 #[inline(always)]
 pub fn rounding_divide_by_pot(x: i32, exponent: i32) -> i32 {
     let e = exponent.clamp(0, 31) as u32;
-    let mask = (1u32 << e).wrapping_sub(1);
+    divide_by_pot_masked(x, e, (1u32 << e).wrapping_sub(1))
+}
+
+/// [`rounding_divide_by_pot`] by `e` (`0..=31`) with its `mask`,
+/// `(1 << e) − 1`, given: the remainder is compared with half the mask,
+/// plus one below zero.
+#[inline(always)]
+fn divide_by_pot_masked(x: i32, e: u32, mask: u32) -> i32 {
     let remainder = (x as u32) & mask;
     let threshold = (mask >> 1) + u32::from(x < 0);
     (x >> e) + i32::from(remainder > threshold)
@@ -119,12 +126,9 @@ impl ChannelRequant {
     pub(super) fn apply(&self, acc: i32, offset: i32, min: i32, max: i32) -> i8 {
         let x = self.base.wrapping_add(acc).wrapping_mul(self.scale);
         let high = saturating_rounding_doubling_high_mul(x, self.multiplier);
-        // rounding_divide_by_pot with the mask given: `right` is its bit
-        // count (CLZ), the threshold half of it, plus one below zero.
+        // The right shift is the mask's bit count (CLZ).
         let right = 32 - self.mask.leading_zeros();
-        let remainder = (high as u32) & self.mask;
-        let threshold = (self.mask >> 1) + (high as u32 >> 31);
-        let q = (high >> right) + i32::from(remainder > threshold);
+        let q = divide_by_pot_masked(high, right, self.mask);
         clamp_s8(q.wrapping_add(offset), min, max)
     }
 }

@@ -38,6 +38,17 @@ pub struct Tracked {
     pub reinitializations: u32,
 }
 
+impl Tracked {
+    /// Appends `other`'s scans and adds its counts (pooling sequences for
+    /// an `all` row).
+    pub fn append(&mut self, other: Tracked) {
+        self.filtered.extend(other.filtered);
+        self.status.extend(other.status);
+        self.rejected += other.rejected;
+        self.reinitializations += other.reinitializations;
+    }
+}
+
 /// The core pose of an evaluated estimate, relative to `origin`.
 fn as_core_pose(r: &ScanResult, origin: [f32; 3]) -> Pose {
     let [w, x, y, z] = r.q.map(|v| v as f32);

@@ -49,12 +49,7 @@ pub(super) fn applies(conv: &Conv<'_, '_>) -> bool {
         && matches!(w, 4 | 8 | 16 | 32 | 64)
         && (3..=MAX_COUT).contains(&conv.out.c)
         && conv.taps / 9 * 3 * row_stride(w) <= STRIP
-        && pad_value(conv).is_some()
-}
-
-/// The input value that contributes nothing: the zero point.
-fn pad_value(conv: &Conv<'_, '_>) -> Option<i8> {
-    i8::try_from(conv.params.input_offset.checked_neg()?).ok()
+        && conv.pad_value().is_some()
 }
 
 /// Runs the direct schedule on checked operands ([`applies`] holds).
@@ -77,11 +72,11 @@ fn convolve_w<const RS: usize>(conv: &Conv<'_, '_>, out: &mut [i8]) -> Result<()
     let (h, w) = (conv.input.h, conv.input.w);
     let (taps, cout, plane) = (conv.taps, conv.out.c, conv.out.plane());
     let cin = taps / 9;
-    let zero = pad_value(conv).ok_or(Error::OperandShape)?;
+    let zero = conv.pad_value().ok_or(Error::OperandShape)?;
     let OffsetParams {
-        input_offset,
         output_offset,
         activation: Activation { min, max },
+        ..
     } = conv.params;
     if RS != row_stride(w) || cin * 9 != taps || conv.out.w != w || conv.out.h != h {
         return Err(Error::OperandShape);
@@ -93,12 +88,7 @@ fn convolve_w<const RS: usize>(conv: &Conv<'_, '_>, out: &mut [i8]) -> Result<()
     let mut bases = [0i32; MAX_COUT];
     let bases = bases.get_mut(..cout).ok_or(Error::OperandShape)?;
     for (co, b) in bases.iter_mut().enumerate() {
-        let c = conv.channel(co)?;
-        let sum = c
-            .filter
-            .iter()
-            .fold(0i32, |s, &x| s.wrapping_add(i32::from(x)));
-        *b = c.bias.wrapping_add(sum.wrapping_mul(input_offset));
+        *b = conv.folded_bias(co)?;
     }
     let channel = |co: usize| -> Result<ChannelRequant, Error> {
         let base = bases.get(co).copied().ok_or(Error::OperandShape)?;

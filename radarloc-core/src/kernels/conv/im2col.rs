@@ -16,7 +16,7 @@
 use super::super::params::{Activation, OffsetParams, Window};
 use super::super::requant::ChannelRequant;
 use super::dot::{dot_2x2, pairs_2x2, Columns};
-use super::{Channel, Conv};
+use super::Conv;
 use crate::error::Error;
 
 /// Taps (`cin·k²`) a column holds: the staging column and the two
@@ -44,17 +44,12 @@ pub(super) const MIN_TAPS: usize = 16;
 /// Whether the im2col schedule can run: the patch fits a column, the
 /// channels fit the offset table, and the padding value `−off` is an `i8`.
 pub(super) fn applies(conv: &Conv<'_, '_>) -> bool {
-    conv.taps <= MAX_TAPS && conv.out.c <= MAX_COUT && pad_value(conv).is_some()
+    conv.taps <= MAX_TAPS && conv.out.c <= MAX_COUT && conv.pad_value().is_some()
 }
 
 /// Whether the im2col schedule can run and pays ([`MIN_COUT`], [`MIN_TAPS`]).
 pub(super) fn pays(conv: &Conv<'_, '_>) -> bool {
     applies(conv) && conv.out.c >= MIN_COUT && conv.taps >= MIN_TAPS
-}
-
-/// The input value that contributes nothing: the zero point.
-fn pad_value(conv: &Conv<'_, '_>) -> Option<i8> {
-    i8::try_from(conv.params.input_offset.checked_neg()?).ok()
 }
 
 /// Runs the im2col schedule on checked operands. Not inlined: its columns
@@ -64,21 +59,12 @@ pub(super) fn convolve(conv: &Conv<'_, '_>, out: &mut [i8]) -> Result<(), Error>
     let taps = conv.taps;
     let plane = conv.out.plane();
     let cout = conv.out.c;
-    let zero = pad_value(conv).ok_or(Error::OperandShape)?;
+    let zero = conv.pad_value().ok_or(Error::OperandShape)?;
     // Per channel: bias + off·Σ w and the requantization, decoded once.
     let mut channels = [ChannelRequant::default(); MAX_COUT];
     let channels = channels.get_mut(..cout).ok_or(Error::OperandShape)?;
     for (co, c) in channels.iter_mut().enumerate() {
-        let Channel {
-            filter,
-            bias,
-            quant,
-        } = conv.channel(co)?;
-        let sum = filter
-            .iter()
-            .fold(0i32, |s, &x| s.wrapping_add(i32::from(x)));
-        let base = bias.wrapping_add(sum.wrapping_mul(conv.params.input_offset));
-        *c = ChannelRequant::new(base, quant);
+        *c = ChannelRequant::new(conv.folded_bias(co)?, conv.channel(co)?.quant);
     }
     let OffsetParams {
         output_offset,

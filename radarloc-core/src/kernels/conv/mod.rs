@@ -107,6 +107,27 @@ impl<'b> Conv<'_, 'b> {
         Ok(self)
     }
 
+    /// The input value that contributes nothing, the zero point, if it is
+    /// an `i8`: what the direct and im2col schedules pad with once the
+    /// input offset is folded out ([`Conv::folded_bias`]).
+    fn pad_value(&self) -> Option<i8> {
+        i8::try_from(self.params.input_offset.checked_neg()?).ok()
+    }
+
+    /// Output channel `co`'s accumulator base with the input offset folded
+    /// out, as CMSIS-NN does: `Σ w·(x + off) = Σ w·x + off·Σ w`, so the base
+    /// is `bias + off·Σ w` and a padding tap holding `x = −off` adds exactly
+    /// nothing.
+    fn folded_bias(&self, co: usize) -> Result<i32, Error> {
+        let c = self.channel(co)?;
+        let sum = c
+            .filter
+            .iter()
+            .fold(0i32, |s, &x| s.wrapping_add(i32::from(x)));
+        Ok(c.bias
+            .wrapping_add(sum.wrapping_mul(self.params.input_offset)))
+    }
+
     /// Output channel `co`'s operands.
     #[inline(always)]
     fn channel(&self, co: usize) -> Result<Channel<'b>, Error> {

@@ -160,9 +160,7 @@ impl Localize {
             let tracked = track(raw, ts, odo, &cfg, None)?;
             rows.push(FilterRow::of(name.clone(), raw, &tracked, None));
             pooled_raw.extend_from_slice(raw);
-            pooled.filtered.extend(tracked.filtered);
-            pooled.rejected += tracked.rejected;
-            pooled.reinitializations += tracked.reinitializations;
+            pooled.append(tracked);
         }
         if rows.is_empty() {
             return Ok(());
@@ -372,9 +370,7 @@ impl Eval {
                     )?;
                 }
                 pooled_raw.extend_from_slice(raw);
-                pooled_filtered.filtered.extend(tracked.filtered);
-                pooled_filtered.rejected += tracked.rejected;
-                pooled_filtered.reinitializations += tracked.reinitializations;
+                pooled_filtered.append(tracked);
             }
             results.push((name.clone(), r));
         }
