@@ -6,7 +6,7 @@
 # than one 2-thread process, and one leaves a core for other work).
 # Resumable: run it again after a stop.
 #
-#   bash scripts/train-torch.sh DATASET INPUTS OUT [ARM ...]     (default: gp; also total, gp16, gp16x, gp16x-ft, total-ft)
+#   bash scripts/train-torch.sh DATASET INPUTS OUT [ARM ...]     (default: gp; also total, gp16, gp16x, gp16x-ft, total-ft, qat, qat-low)
 #
 # DATASET is `radarloc simulate --out DATASET --validation 1 --extra-train 5`
 # (the default 5 + 5 traversals, one validation traversal, five more
@@ -54,7 +54,16 @@ for arm in "${arms[@]}"; do
                      --lr 3e-4 --lr-min 1e-6 --warmup-steps 500 --init "$out/gp16x/checkpoint.pt") ;;
     total-ft) extra=(--geometric --rel-log-weight-min 0 --train $TRAIN $EXTRA --epochs 20
                      --lr 3e-4 --lr-min 1e-6 --warmup-steps 500 --init "$out/gp16x/checkpoint.pt") ;;
-    *) echo "unknown arm $arm (gp, total, gp16, gp16x, gp16x-ft, total-ft)"; exit 2 ;;
+    # Quantization-aware fine-tuning of gp16x-ft's best weights (needs
+    # $out/gp16x-ft/best.safetensors; the loss weights start where
+    # gp16x-ft ended): pack's int8 simulated in the forward pass, BN frozen,
+    # 12 epochs, lr 1e-4 (qat) or 3e-5 (qat-low) cosine to 1e-6.
+    qat|qat-low)
+      lr=1e-4; [ "$arm" = qat-low ] && lr=3e-5
+      extra=(--samples-per-batch 16 --scans-per-sample 1 --train $TRAIN $EXTRA --epochs 12
+             --lr "$lr" --lr-min 1e-6 --warmup-steps 200 --qat --beta0 -3.0 --gamma0 -4.8
+             --init "$out/gp16x-ft/best.safetensors") ;;
+    *) echo "unknown arm $arm (gp, total, gp16, gp16x, gp16x-ft, total-ft, qat, qat-low)"; exit 2 ;;
   esac
   python3 -m radarloc_train.train "${common[@]}" "${extra[@]}" --out "$out/$arm" > "$out/$arm.log" 2>&1 &
 done

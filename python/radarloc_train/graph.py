@@ -20,6 +20,8 @@ import torch
 from torch import nn
 from torch.nn import functional as F
 
+from . import qat
+
 SUPPORTED_VERSION = 1
 
 
@@ -77,7 +79,23 @@ class RadarLocNet(nn.Module):
                 self._names.append((op["index"], "bn", bn["name"]))
             layers.append(m)
         self.layers = nn.ModuleList(layers)
+        self.qsim: qat.QuantSim | None = None
         self.reset_parameters()
+
+    def enable_qat(self, qsim: "qat.QuantSim") -> None:
+        """Quantization-aware from now on (`qat` module): folded,
+        fake-quantized weights, fake-quantized activations, BatchNorm
+        statistics frozen."""
+        self.qsim = qsim
+        self.train(self.training)
+
+    def train(self, mode: bool = True):
+        super().train(mode)
+        if self.qsim is not None:
+            for m in self.modules():
+                if isinstance(m, nn.BatchNorm2d):
+                    m.eval()
+        return self
 
     def reset_parameters(self) -> None:
         """He-normal (fan-in, ReLU gain) convolutions and linear layers,
@@ -102,6 +120,9 @@ class RadarLocNet(nn.Module):
             return parts[0][1] if len(parts) == 1 else torch.cat([t for _, t in parts], 1)
 
         out = {}
+        qs = self.qsim
+        if qs is not None:
+            qs.begin(self.training)
         for op, m in zip(self.ops, self.layers):
             kind = op["kind"]
             ins = op["inputs"]
@@ -109,6 +130,10 @@ class RadarLocNet(nn.Module):
                 y = images
             elif kind == "conv":
                 x = read(ins[0]) if len(ins) == 1 else torch.cat([read(ins[0]), read(ins[1])], 1)
+                if qs is not None and qs.enabled and hasattr(m, "conv"):
+                    y = qat.conv_forward(m, op, x)
+                    pieces[op["output"]["buffer"]].append((op["output"]["c0"], qs.activation(op["output"]["buffer"], y)))
+                    continue
                 if op["broadcast"] > 1:
                     x = x.repeat(1, op["broadcast"], 1, 1)
                 y = m.conv(x) if hasattr(m, "conv") else x
@@ -142,7 +167,8 @@ class RadarLocNet(nn.Module):
             elif kind == "global_avg_pool":
                 y = read(ins[0]).mean((2, 3), keepdim=True)
             elif kind == "fully_connected":
-                y = m.linear(read(ins[0]).flatten(1))
+                x = read(ins[0]).flatten(1)
+                y = qat.linear_forward(m, x) if qs is not None and qs.enabled else m.linear(x)
                 if op["relu"]:
                     y = F.relu(y)
                 if op.get("head_output"):
@@ -150,7 +176,11 @@ class RadarLocNet(nn.Module):
                 y = y.reshape(n, -1, 1, 1)
             else:
                 raise ValueError(f"op {op['index']}: unknown kind {kind!r}")
+            if qs is not None:
+                y = qs.activation(op["output"]["buffer"], y)
             pieces[op["output"]["buffer"]].append((op["output"]["c0"], y))
+        if qs is not None:
+            qs.end(self.training)
         return out["p"], out["log_q"]
 
     def documented_state(self) -> dict[str, torch.Tensor]:

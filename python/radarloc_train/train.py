@@ -22,12 +22,13 @@ from pathlib import Path
 import numpy as np
 import torch
 import torch.distributed as dist
-from safetensors.torch import save_file
+from safetensors.torch import load_file, save_file
 from torch import nn
 
 from .data import Sequence, alternate_log_q, load_sequence, normalization, pose_errors
 from .graph import RadarLocNet, load_graph
 from .loss import GeometryAwareLoss
+from .qat import QuantSim
 
 
 @dataclass
@@ -57,6 +58,12 @@ class TrainConfig:
     val_every: int = 5
     threads: int = 0
     init: str | None = None
+    beta0: float = 0.0
+    gamma0: float = -3.0
+    qat: bool = False
+    qat_percentile: float = 99.9
+    qat_momentum: float = 0.01
+    qat_calibration_batches: int = 32
 
 
 @dataclass
@@ -156,6 +163,25 @@ def evaluate(net: RadarLocNet, seq: Sequence, mean, std, every: int = 1, batch: 
     }
 
 
+@torch.no_grad()
+def calibrate_ranges(net: RadarLocNet, batches: Batches, n: int) -> None:
+    """QAT's starting ranges: the float network's per-group percentiles,
+    averaged over `n` training batches (as `pack` calibrates, before any
+    fake quantization)."""
+    qs = net.qsim
+    qs.enabled = False
+    momentum = qs.momentum
+    for k in range(n):
+        qs.momentum = 1.0 / (k + 1)
+        images, _, _, _ = batches.next()
+        qs.always_observe = True
+        net(images.contiguous(memory_format=torch.channels_last))
+    qs.momentum = momentum
+    qs.always_observe = False
+    qs.steps.zero_()
+    qs.enabled = True
+
+
 def export_weights(net: RadarLocNet, mean, std, path: Path, preset: str) -> None:
     """The documented tensors plus the normalization, metadata `config`."""
     st = net.documented_state()
@@ -202,7 +228,9 @@ def run(cfg: TrainConfig, resume: bool = False, max_epochs_this_run: int | None 
     val = load_sequence(cfg.inputs, cfg.val) if cfg.val else None
     mean, std = normalization(train)
     net = RadarLocNet(desc).to(memory_format=torch.channels_last)
-    obj = Objective(net, GeometryAwareLoss())
+    if cfg.qat:
+        net.enable_qat(QuantSim(desc, cfg.qat_percentile, cfg.qat_momentum))
+    obj = Objective(net, GeometryAwareLoss(cfg.beta0, cfg.gamma0))
     opt = torch.optim.Adam(obj.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay)
     batches = Batches(train, cfg, mean, std, rank)
     state = State()
@@ -215,15 +243,28 @@ def run(cfg: TrainConfig, resume: bool = False, max_epochs_this_run: int | None 
         torch.set_rng_state(ck["torch_rng"])
         if rank == 0:
             log(f"resumed {out} at epoch {state.epoch} (step {state.step})")
+    elif cfg.init and cfg.init.endswith(".safetensors"):
+        # Exported weights (e.g. a shipped model): the network only; the
+        # loss weights start at --beta0/--gamma0. Its normalization must be
+        # this run's.
+        st = load_file(cfg.init)
+        net.load_documented_state(st)
+        for key, ours in ((desc["translation_mean"], mean), (desc["translation_std"], std)):
+            if not np.allclose(st[key].numpy(), ours, rtol=1e-5):
+                raise SystemExit(f"--init {cfg.init}: {key} differs from this run's (other training sequences?)")
+        if rank == 0:
+            log(f"initialized from {cfg.init} (weights only)")
     elif cfg.init:
         # A warm restart: another run's network and loss weights, this run's
         # fresh optimizer and schedule. Its normalization must be this one's.
         ck = torch.load(cfg.init, weights_only=False)
-        obj.load_state_dict(ck["model"])
+        obj.load_state_dict(ck["model"], strict=not cfg.qat)
         if sorted(ck["config"]["train"]) != sorted(cfg.train):
             raise SystemExit(f"--init {cfg.init} was trained on other sequences (its normalization differs)")
         if rank == 0:
             log(f"initialized from {cfg.init} (its epoch {ck['state']['epoch']})")
+    if cfg.qat and not (resume and (out / "checkpoint.pt").exists()):
+        calibrate_ranges(net, batches, cfg.qat_calibration_batches)
     # L_gp alone leaves β_rel, γ_rel without gradients.
     model = nn.parallel.DistributedDataParallel(obj, find_unused_parameters=not cfg.geometric) if world > 1 else obj
     if rank == 0:
@@ -268,6 +309,10 @@ def run(cfg: TrainConfig, resume: bool = False, max_epochs_this_run: int | None 
         if rank == 0:
             if val is not None:
                 rec["val"] = evaluate(net, val, mean, std, every=cfg.val_every)
+                if net.qsim is not None:
+                    net.qsim.enabled = False
+                    rec["val_float"] = evaluate(net, val, mean, std, every=cfg.val_every)
+                    net.qsim.enabled = True
             state.history.append(rec)
             export_weights(net, mean, std, out / "weights.safetensors", preset)
             export_weights(net, mean, std, out / f"epoch-{state.epoch:03}.safetensors", preset)
@@ -306,8 +351,19 @@ INT_OPTIONS = (
     "seed",
     "val_every",
     "threads",
+    "qat_calibration_batches",
 )
-FLOAT_OPTIONS = ("lr", "lr_min", "step_drop_at", "step_factor", "weight_decay")
+FLOAT_OPTIONS = (
+    "lr",
+    "lr_min",
+    "step_drop_at",
+    "step_factor",
+    "weight_decay",
+    "beta0",
+    "gamma0",
+    "qat_percentile",
+    "qat_momentum",
+)
 
 
 def parse(argv: list[str] | None = None) -> tuple[TrainConfig, bool]:
@@ -318,7 +374,11 @@ def parse(argv: list[str] | None = None) -> tuple[TrainConfig, bool]:
     a.add_argument("--val", help="validation sequence (never a test traversal)")
     a.add_argument("--out", required=True, help="checkpoint folder")
     a.add_argument("--resume", action="store_true", help="continue the checkpoint in --out")
-    a.add_argument("--init", help="start from this checkpoint.pt's weights (fresh optimizer and schedule)")
+    a.add_argument(
+        "--init",
+        help="start from this checkpoint.pt's weights, or an exported .safetensors (fresh optimizer and schedule)",
+    )
+    a.add_argument("--qat", action="store_true", help="quantization-aware: simulate pack's int8 in the forward pass")
     d = TrainConfig(graph="", inputs="", train=[], val=None, out="")
     for f in INT_OPTIONS:
         a.add_argument("--" + f.replace("_", "-"), type=int, default=getattr(d, f))
@@ -342,6 +402,7 @@ def parse(argv: list[str] | None = None) -> tuple[TrainConfig, bool]:
         bf16=not ns.fp32,
         rel_log_weight_min=ns.rel_log_weight_min,
         init=ns.init,
+        qat=ns.qat,
         **{f: getattr(ns, f) for f in INT_OPTIONS + FLOAT_OPTIONS},
     )
     return cfg, ns.resume

@@ -4,7 +4,10 @@
   on exported weights, for every MICRO preset the graph description covers;
 - a short training run exports weights that `radarloc pack` takes;
 - resuming from a checkpoint continues bit for bit;
-- a two-process `torchrun` (gloo) run trains and exports.
+- a two-process `torchrun` (gloo) run trains and exports;
+- quantization-aware training: BatchNorm folding and the stem's broadcast
+  as `pack` does them, every int8 activation on its group's grid, a QAT
+  run resumes bit for bit and exports weights `pack` takes.
 
 Needs the `radarloc` binary: `$RADARLOC`, else `target/release/radarloc`.
 Run: `python -m unittest discover -s python/tests -v`.
@@ -27,7 +30,9 @@ ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "python"))
 
 from radarloc_train.graph import RadarLocNet, load_graph  # noqa: E402
-from radarloc_train.train import TrainConfig, export_weights, run  # noqa: E402
+from radarloc_train import qat  # noqa: E402
+from radarloc_train.train import Batches, TrainConfig, calibrate_ranges, export_weights, run  # noqa: E402
+from radarloc_train.data import load_sequence, normalization  # noqa: E402
 
 RADARLOC = os.environ.get("RADARLOC", str(ROOT / "target" / "release" / "radarloc"))
 SEQS = ["2019-01-10-13-30-44", "2019-01-11-13-46-45"]
@@ -145,19 +150,91 @@ class Training(unittest.TestCase):
             self.assertGreater(blob.stat().st_size, 100_000)
 
     def test_resume_continues_bit_for_bit(self):
-        with tempfile.TemporaryDirectory() as t:
-            whole, split = Path(t) / "whole", Path(t) / "split"
-            run(small_config(whole, epochs=3))
-            run(small_config(split, epochs=3), max_epochs_this_run=1)
-            run(small_config(split, epochs=3), resume=True)
-            a = load_file(str(whole / "weights.safetensors"))
-            b = load_file(str(split / "weights.safetensors"))
-            self.assertEqual(sorted(a), sorted(b))
-            for k in a:
-                self.assertTrue(torch.equal(a[k], b[k]), k)
-            # And training moved the weights at all.
-            first = load_file(str(whole / "epoch-001.safetensors"))
-            self.assertFalse(all(torch.equal(first[k], a[k]) for k in a))
+        for use_qat in (False, True):
+            with self.subTest(qat=use_qat), tempfile.TemporaryDirectory() as t:
+                whole, split = Path(t) / "whole", Path(t) / "split"
+                kw = dict(qat=True, qat_calibration_batches=2) if use_qat else {}
+                run(small_config(whole, epochs=3, **kw))
+                run(small_config(split, epochs=3, **kw), max_epochs_this_run=1)
+                run(small_config(split, epochs=3, **kw), resume=True)
+                a = load_file(str(whole / "weights.safetensors"))
+                b = load_file(str(split / "weights.safetensors"))
+                self.assertEqual(sorted(a), sorted(b))
+                for k in a:
+                    self.assertTrue(torch.equal(a[k], b[k]), k)
+                # And training moved the weights at all.
+                first = load_file(str(whole / "epoch-001.safetensors"))
+                self.assertFalse(all(torch.equal(first[k], a[k]) for k in a))
+                if use_qat:
+                    blob = Path(t) / "m.rlm"
+                    radarloc("pack", "--weights", str(whole / "weights.safetensors"), "--calibrate", str(ROOT / "fixtures" / "sim" / SEQS[0]), "--out", str(blob))
+                    self.assertGreater(blob.stat().st_size, 100_000)
+
+
+class QuantizationAware(unittest.TestCase):
+    def net_and_images(self) -> tuple[RadarLocNet, torch.Tensor]:
+        d = Fixture.get()
+        net = RadarLocNet(load_graph(d / "MICRO.json"))
+        randomize(net, 7)
+        images = load_file(str(d / "inputs" / f"{SEQS[0]}.safetensors"))["images"][:8]
+        return net, images.float().unsqueeze(1) / 255.0
+
+    def test_folding_is_conv_then_batch_norm(self):
+        net, x = self.net_and_images()
+        net.eval()
+        checked = 0
+        for op, m in zip(net.ops, net.layers):
+            if op["kind"] != "conv" or not hasattr(m, "conv"):
+                continue
+            cin = m.conv.in_channels // op["broadcast"]
+            xi = torch.randn(2, cin, 9, 9, generator=torch.Generator().manual_seed(op["index"]))
+            with torch.no_grad():
+                ref = m.conv(xi.repeat(1, op["broadcast"], 1, 1))
+                if op["bn"]:
+                    ref = m.bn(ref)
+                w, b = qat.folded_conv(m.conv, m.bn if op["bn"] else None, op["broadcast"])
+                got = torch.nn.functional.conv2d(xi, w, b, op["stride"], op["pad"])
+            self.assertLess((got - ref).abs().max().item(), 1e-4 * (1 + ref.abs().max().item()), op["name"])
+            checked += 1
+        self.assertGreater(checked, 20)
+
+    def test_activations_lie_on_their_group_grid(self):
+        net, x = self.net_and_images()
+        desc = net.desc
+        net.enable_qat(qat.QuantSim(desc))
+        cfg = small_config(Path("unused"), samples_per_batch=4, scans_per_sample=1)
+        train = [load_sequence(cfg.inputs, s) for s in SEQS]
+        mean, std = normalization(train)
+        calibrate_ranges(net, Batches(train, cfg, mean, std, 0), 2)
+        qs = net.qsim
+        seen: dict[int, int] = {}
+        original = qs.activation
+
+        def check(buffer: int, y: torch.Tensor) -> torch.Tensor:
+            out = original(buffer, y)
+            if qs.int8[buffer]:
+                g = qs.group[buffer]
+                scale, zp = qs.fixed.get(g) or qat.quant_params(float(qs.lo[g]), float(qs.hi[g]))
+                q = out.double() / scale + zp
+                self.assertLess((q - q.round()).abs().max().item(), 1e-3, f"buffer {buffer}")
+                self.assertGreaterEqual(q.min().item(), -128 - 1e-3)
+                self.assertLessEqual(q.max().item(), 127 + 1e-3)
+                seen[buffer] = seen.get(buffer, 0) + 1
+            return out
+
+        qs.activation = check
+        net.eval()
+        with torch.no_grad():
+            p, _ = net(x)
+        self.assertTrue(torch.isfinite(p).all())
+        self.assertEqual(len(seen), sum(qs.int8))
+        # Quantization changes the output, but not beyond recognition.
+        qs.activation = original
+        qs.enabled = False
+        with torch.no_grad():
+            p_float, _ = net(x)
+        self.assertGreater((p - p_float).abs().max().item(), 0.0)
+        self.assertLess((p - p_float).abs().max().item(), 0.5 * p_float.abs().max().item() + 1e-3)
 
 
 class DataParallel(unittest.TestCase):

@@ -4,7 +4,8 @@
 //! network from, instead of describing it again by hand.
 //!
 //! Format (JSON, version 1): `buffers` (shape `[c, h, w]`, `kind` `int8` or
-//! `output`), `ops` in execution order, each with its `name` (`inspect`'s),
+//! `output`, `group`: the quantization group, the index of the first buffer
+//! that shares its scale and zero point), `ops` in execution order, each with its `name` (`inspect`'s),
 //! `kind` and that kind's parameters, its input views (`buffer`, `c0`, `c`;
 //! two views of one conv are concatenated along channels), its output view,
 //! the documented tensor names and shapes it owns (`tensors`: `weight`,
@@ -49,6 +50,9 @@ pub struct BufferDesc {
     pub shape: [u16; 3],
     /// `int8` (an activation) or `output` (a head output, f32).
     pub kind: &'static str,
+    /// Quantization group: the first buffer sharing this one's scale and
+    /// zero point (DESIGN §4: concatenated tensors share their buffer's).
+    pub group: u16,
 }
 
 /// A trained tensor an op owns.
@@ -249,6 +253,7 @@ pub fn describe(cfg: &ModelConfig) -> GraphDesc {
                 BufferKind::Int8 => "int8",
                 BufferKind::Output => "output",
             },
+            group: b.group,
         })
         .collect();
     let ops = g
