@@ -93,3 +93,41 @@ pub(super) fn max_s8x4(a: u32, b: u32) -> u32 {
     }
     r
 }
+
+/// The byte-wise signed minimum of `a` and `b` (as [`max_s8x4`], with
+/// SEL taking `b`'s lanes where `a ≥ b`).
+#[inline(always)]
+pub(super) fn min_s8x4(a: u32, b: u32) -> u32 {
+    let r: u32;
+    // SAFETY: as for `max_s8x4`: registers only, the GE flags read by the
+    // SEL right after the SSUB8 that sets them.
+    unsafe {
+        asm!(
+            "ssub8 {r}, {a}, {b}",
+            "sel {r}, {b}, {a}",
+            a = in(reg) a,
+            b = in(reg) b,
+            r = out(reg) r,
+            options(pure, nomem, nostack)
+        );
+    }
+    r
+}
+
+/// `⌊(a·b + 2³¹) / 2³²⌋`, the rounded high word of the product (SMMULR).
+#[inline(always)]
+pub(super) fn smmulr(a: i32, b: i32) -> i32 {
+    let r: i32;
+    // SAFETY: SMMULR reads and writes registers only: no memory, no
+    // stack, no flags.
+    unsafe {
+        asm!(
+            "smmulr {r}, {a}, {b}",
+            a = in(reg) a,
+            b = in(reg) b,
+            r = lateout(reg) r,
+            options(pure, nomem, nostack, preserves_flags)
+        );
+    }
+    r
+}

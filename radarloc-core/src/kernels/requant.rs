@@ -91,44 +91,436 @@ pub(super) fn clamp_s8(v: i32, min: i32, max: i32) -> i8 {
     v.max(min).min(max).clamp(-128, 127) as i8
 }
 
+/// Largest accumulator magnitude, times `2^left`, for which
+/// [`ChannelRequant`]'s short form is exact: `2^29` keeps `2·x` and the
+/// rounding sum below `2³¹`.
+const SHORT_FORM_LIMIT: i64 = 1 << 29;
+
 /// One output channel's requantization, decoded once per layer: the
 /// accumulator's base (bias and any folded offset term), the Q31
-/// multiplier, the left part of the shift as a factor and the right part
-/// as the mask of the bits it drops, as [`multiply_by_quantized_multiplier`]
-/// and [`rounding_divide_by_pot`] derive them on every call. A kernel that
-/// requantizes many outputs per channel reads these 16 bytes instead
-/// (about 30 instructions an output on a Cortex-M4, against 45).
+/// multiplier and the two parts of the shift, and whether the short form
+/// applies (it does for every MICRO layer).
+///
+/// The short form: when the accumulator `x` (base included) is known to
+/// satisfy `|x|·2^left < 2²⁹`, no step of TFLite's arithmetic can wrap, and
+///
+/// - `SaturatingRoundingDoublingHighMul(x·2^left, M0)` is
+///   `⌊(2·x·2^left·M0 + 2³¹) / 2³²⌋`, one `SMMULR` (the saturating case
+///   needs `M0 = i32::MIN`, and multipliers are validated non-negative);
+/// - `RoundingDivideByPOT(h, e)` for `e ≥ 1` is `(h + 2^(e−1) − [h < 0]) >> e`:
+///   with `h = q·2^e + r`, both add one to `q` exactly when
+///   `r ≥ 2^(e−1) + [h < 0]`, and `|h| < 2²⁹` keeps the sum in range.
+///
+/// About 10 instructions an output on a Cortex-M4 before the clamp,
+/// against 25 for the general form ([`ChannelRequant::apply`] takes it when
+/// the bound does not hold, e.g. a blob with huge biases).
 #[derive(Clone, Copy, Debug, Default)]
+#[repr(C)] // field offsets read by `pairs::requantize` (0, 4, 8, 13)
 pub(super) struct ChannelRequant {
     /// Added to the accumulator first (wrapping).
     pub base: i32,
     multiplier: i32,
-    /// `1 << left`, `left` the left part of the shift (`0..=30`).
-    scale: i32,
-    /// `(1 << right) − 1`, `right` the right part of the shift (`0..=31`).
-    mask: u32,
+    /// Short form: `2^(right − 1)`, or 0 for `right = 0`.
+    pub(super) round: i32,
+    /// The left part of the shift (`0..=30`).
+    left: u8,
+    /// The right part of the shift (`0..=31`).
+    pub(super) right: u8,
+    /// Short form: `0xff` (as `i8`, −1: keep the sign correction) for
+    /// `right ≥ 1`, 0 for `right = 0`.
+    sign_mask: u8,
+    /// Whether the short form is exact for this channel.
+    short: bool,
 }
 
 impl ChannelRequant {
-    /// The channel with accumulator base `base` and (multiplier, shift).
-    pub(super) fn new(base: i32, (multiplier, shift): (i32, i32)) -> Self {
+    /// The channel with accumulator base `base` and (multiplier, shift),
+    /// for accumulators `base + Σ` with `|Σ| ≤ sum_bound` (what the
+    /// kernel's operand ranges allow).
+    pub(super) fn new(base: i32, (multiplier, shift): (i32, i32), sum_bound: u32) -> Self {
+        let left = shift.clamp(0, 30) as u8;
+        let right = (-shift).clamp(0, 31) as u8;
+        let bound = (i64::from(base).abs() + i64::from(sum_bound)) << left;
         Self {
             base,
             multiplier,
-            scale: 1 << shift.clamp(0, 30),
-            mask: (1u32 << (-shift).clamp(0, 31)).wrapping_sub(1),
+            round: if right == 0 { 0 } else { 1 << (right - 1) },
+            left,
+            right,
+            sign_mask: if right == 0 { 0 } else { 0xff },
+            short: multiplier >= 0 && bound < SHORT_FORM_LIMIT,
         }
+    }
+
+    /// Folds the layer's output `offset` into the rounding term of the
+    /// short form (`(h + round + offset·2^right) >> right` is
+    /// `((h + round) >> right) + offset` exactly), for
+    /// [`pairs::PairTable`]; `false` (unchanged) unless the channel allows
+    /// that table's form: short, no left shift, a right shift, and the
+    /// folded sum within `i32` for every `|h| < 2²⁹`.
+    #[cfg(all(feature = "dsp", target_arch = "arm"))]
+    fn fold_offset(&mut self, offset: i32) -> bool {
+        match self.folded_round(offset) {
+            Some(round) => {
+                self.round = round;
+                true
+            }
+            None => false,
+        }
+    }
+
+    /// The rounding term [`ChannelRequant::fold_offset`] would store.
+    #[cfg_attr(not(all(feature = "dsp", target_arch = "arm")), allow(dead_code))] // and tests
+    pub(super) fn folded_round(&self, offset: i32) -> Option<i32> {
+        let folded = i64::from(self.round) + (i64::from(offset) << self.right);
+        let fits = folded.abs() + SHORT_FORM_LIMIT + 1 < 1 << 31;
+        (self.short && self.left == 0 && self.right >= 1 && fits).then_some(folded as i32)
+    }
+
+    /// Whether [`ChannelRequant::apply`] takes the short form.
+    #[inline(always)]
+    pub(super) fn is_short(&self) -> bool {
+        self.short
     }
 
     /// `clamp(MBQM(base + acc) + output_offset)`: the bits of
     /// [`requantize`] with the same base, multiplier and shift.
-    #[inline(always)]
+    #[cfg(test)]
     pub(super) fn apply(&self, acc: i32, offset: i32, min: i32, max: i32) -> i8 {
-        let x = self.base.wrapping_add(acc).wrapping_mul(self.scale);
+        if self.short {
+            self.apply_short(acc, offset, min, max)
+        } else {
+            self.apply_general(acc, offset, min, max)
+        }
+    }
+
+    /// [`ChannelRequant::apply`] with the form chosen by the caller: for a
+    /// loop over channels that all allow the short form (`SHORT`; the
+    /// caller has checked [`ChannelRequant::is_short`] — on a channel that
+    /// does not, the result is wrong, though never undefined) or not.
+    #[cfg(test)]
+    pub(super) fn apply_as<const SHORT: bool>(
+        &self,
+        acc: i32,
+        offset: i32,
+        min: i32,
+        max: i32,
+    ) -> i8 {
+        if SHORT {
+            self.apply_short(acc, offset, min, max)
+        } else {
+            self.apply_general(acc, offset, min, max)
+        }
+    }
+
+    /// Two accumulators of this channel, each as [`ChannelRequant::apply`]
+    /// gives it, in the form `SHORT` chooses (as [`ChannelRequant::apply_as`]).
+    #[inline(always)]
+    pub(super) fn pair_as<const SHORT: bool>(
+        &self,
+        a: i32,
+        b: i32,
+        range: &OutputRange,
+    ) -> [i8; 2] {
+        if SHORT {
+            range.clamp_pair(self.scaled_short(a), self.scaled_short(b))
+        } else {
+            range.clamp_pair(self.scaled_general(a), self.scaled_general(b))
+        }
+    }
+
+    /// [`ChannelRequant::apply`] in the short form.
+    #[cfg(test)]
+    fn apply_short(&self, acc: i32, offset: i32, min: i32, max: i32) -> i8 {
+        clamp_s8(self.scaled_short(acc).wrapping_add(offset), min, max)
+    }
+
+    /// [`ChannelRequant::apply`] in the general form.
+    #[cfg(test)]
+    fn apply_general(&self, acc: i32, offset: i32, min: i32, max: i32) -> i8 {
+        clamp_s8(self.scaled_general(acc).wrapping_add(offset), min, max)
+    }
+
+    /// `MBQM(base + acc)` in the short form.
+    #[inline(always)]
+    fn scaled_short(&self, acc: i32) -> i32 {
+        let x = self
+            .base
+            .wrapping_add(acc)
+            .wrapping_shl(u32::from(self.left) + 1);
+        let h = rounding_high_mul(x, self.multiplier);
+        let sign = (h >> 31) & i32::from(self.sign_mask as i8);
+        h.wrapping_add(self.round).wrapping_add(sign) >> self.right
+    }
+
+    /// `MBQM(base + acc)` in the general form.
+    #[inline(always)]
+    fn scaled_general(&self, acc: i32) -> i32 {
+        let x = self
+            .base
+            .wrapping_add(acc)
+            .wrapping_shl(u32::from(self.left));
         let high = saturating_rounding_doubling_high_mul(x, self.multiplier);
-        // The right shift is the mask's bit count (CLZ).
-        let right = 32 - self.mask.leading_zeros();
-        let q = divide_by_pot_masked(high, right, self.mask);
-        clamp_s8(q.wrapping_add(offset), min, max)
+        let e = u32::from(self.right);
+        divide_by_pot_masked(high, e, (1u32 << e).wrapping_sub(1))
+    }
+}
+
+/// A layer's output offset and activation range, for requantizing two
+/// outputs at once ([`ChannelRequant::pair_as`]): with the `dsp` feature
+/// the two clamps are one byte-wise max and min on a packed halfword.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct OutputRange {
+    offset: i32,
+    #[cfg_attr(all(feature = "dsp", target_arch = "arm"), allow(dead_code))]
+    // the lanes' copies are used
+    min: i32,
+    #[cfg_attr(all(feature = "dsp", target_arch = "arm"), allow(dead_code))]
+    max: i32,
+    /// `min` in bytes 0 and 1.
+    #[cfg(all(feature = "dsp", target_arch = "arm"))]
+    min2: u32,
+    /// `max` in bytes 0 and 1.
+    #[cfg(all(feature = "dsp", target_arch = "arm"))]
+    max2: u32,
+}
+
+impl OutputRange {
+    /// The range of `offset` and `[min, max]` (narrowed into `i8`'s).
+    pub(super) fn new(offset: i32, min: i32, max: i32) -> Self {
+        let (min, max) = (min.clamp(-128, 127), max.clamp(-128, 127));
+        Self {
+            offset,
+            min,
+            max,
+            #[cfg(all(feature = "dsp", target_arch = "arm"))]
+            min2: u32::from(min as u8) * 0x0101,
+            #[cfg(all(feature = "dsp", target_arch = "arm"))]
+            max2: u32::from(max as u8) * 0x0101,
+        }
+    }
+
+    /// `[clamp(a + offset), clamp(b + offset)]`, as [`clamp_s8`] would.
+    #[inline(always)]
+    fn clamp_pair(&self, a: i32, b: i32) -> [i8; 2] {
+        let a = a.wrapping_add(self.offset);
+        let b = b.wrapping_add(self.offset);
+        #[cfg(all(feature = "dsp", target_arch = "arm"))]
+        {
+            // Saturated to i8 first, so a lane's byte is its value.
+            let packed =
+                u32::from(a.clamp(-128, 127) as u8) | u32::from(b.clamp(-128, 127) as u8) << 8;
+            let [lo, hi, ..] =
+                super::dsp::min_s8x4(super::dsp::max_s8x4(packed, self.min2), self.max2)
+                    .to_le_bytes();
+            [lo as i8, hi as i8]
+        }
+        #[cfg(not(all(feature = "dsp", target_arch = "arm")))]
+        {
+            [
+                clamp_s8(a, self.min, self.max),
+                clamp_s8(b, self.min, self.max),
+            ]
+        }
+    }
+}
+
+/// The two-pixel output loop of the im2col schedule in assembly: every
+/// channel's pair of accumulators requantized in the short form and stored
+/// as one halfword (13.5 instructions an output on a Cortex-M4, against
+/// ~30 for the compiled loop, which spilled the layer's constants).
+#[cfg(all(feature = "dsp", target_arch = "arm"))]
+#[allow(unsafe_code)] // one loop of loads, DSP arithmetic and halfword stores
+pub(super) mod pairs {
+    use super::{ChannelRequant, OutputRange};
+    use core::arch::asm;
+
+    /// A layer's channels with the output offset folded in
+    /// ([`ChannelRequant::fold_offset`]): only [`requantize`] and the
+    /// short form with a zero offset ([`PairTable::rest_range`]) may use
+    /// them.
+    pub(in super::super) struct PairTable<'a> {
+        channels: &'a [ChannelRequant],
+        min2: u32,
+        max2: u32,
+    }
+
+    impl<'a> PairTable<'a> {
+        /// Folds `range`'s offset into every channel; `None` (nothing
+        /// changed) if one does not allow it.
+        pub(in super::super) fn new(
+            channels: &'a mut [ChannelRequant],
+            range: &OutputRange,
+        ) -> Option<Self> {
+            if !channels
+                .iter()
+                .all(|c| c.folded_round(range.offset).is_some())
+            {
+                return None;
+            }
+            for c in channels.iter_mut() {
+                c.fold_offset(range.offset);
+            }
+            Some(Self {
+                channels,
+                min2: range.min2,
+                max2: range.max2,
+            })
+        }
+
+        /// The channels, for the outputs [`requantize`] does not take.
+        pub(in super::super) fn channels(&self) -> &[ChannelRequant] {
+            self.channels
+        }
+
+        /// The range those outputs requantize with: the offset is folded.
+        pub(in super::super) fn rest_range(&self) -> OutputRange {
+            OutputRange {
+                offset: 0,
+                min: self.min2 as u8 as i8 as i32,
+                max: self.max2 as u8 as i8 as i32,
+                min2: self.min2,
+                max2: self.max2,
+            }
+        }
+    }
+
+    /// Channel `c < lanes.len()` (and `< table` channels): its two
+    /// accumulators `lanes[c]` into `out[c·plane + p]` and the byte after
+    /// it. `false` (nothing written) if an operand is short.
+    pub(in super::super) fn requantize(
+        table: &PairTable<'_>,
+        lanes: &[[i32; 2]],
+        out: &mut [i8],
+        p: usize,
+        plane: usize,
+    ) -> bool {
+        let n = lanes.len();
+        let fits = n
+            .checked_sub(1)
+            .and_then(|last| last.checked_mul(plane))
+            .and_then(|at| at.checked_add(p + 2))
+            .is_some_and(|end| end <= out.len());
+        if n == 0 || n > table.channels.len() || !fits {
+            return false;
+        }
+        let ch = table.channels.as_ptr();
+        // SAFETY: reads `n` channel records (16 bytes each, `repr(C)`:
+        // base at 0, multiplier 4, round 8, right 13) and `n` lane pairs
+        // (8 bytes, word-aligned), all inside their slices (`n` checked
+        // against both); writes the halfword at `c·plane + p` for
+        // `c < n`, inside `out` (the last one ends at
+        // `(n − 1)·plane + p + 2 ≤ out.len()`, checked). STRH may be
+        // unaligned on Armv7E-M / Armv8-M Mainline. The two limit words
+        // are kept in 8 bytes of stack the block allocates and frees (no
+        // calls in between). Flags are clobbered (SSUB8 sets GE).
+        unsafe {
+            asm!(
+                "sub sp, sp, #8",
+                "strd {x}, {y}, [sp]",
+                "2:",
+                "ldrd {base}, {mult}, [{ch}], #16",
+                "ldr {rnd}, [{ch}, #-8]",
+                "ldrb {right}, [{ch}, #-3]",
+                "lsl {base}, {base}, #1",
+                "ldrd {x}, {y}, [{acc}], #8",
+                // h = SMMULR(2·(base + a), M0); q = (h + round' − [h < 0]) >> right
+                "add {x}, {base}, {x}, lsl #1",
+                "smmulr {h}, {x}, {mult}",
+                "add {x}, {h}, {rnd}",
+                "add {x}, {x}, {h}, asr #31",
+                "asr {x}, {x}, {right}",
+                "ssat {x}, #8, {x}",
+                "add {y}, {base}, {y}, lsl #1",
+                "smmulr {h}, {y}, {mult}",
+                "add {y}, {h}, {rnd}",
+                "add {y}, {y}, {h}, asr #31",
+                "asr {y}, {y}, {right}",
+                "ssat {y}, #8, {y}",
+                // Both bytes in one halfword, clamped lane-wise: max, then min.
+                "bfi {x}, {y}, #8, #8",
+                "ldrd {base}, {mult}, [sp]",
+                "ssub8 {h}, {x}, {base}",
+                "sel {x}, {x}, {base}",
+                "ssub8 {h}, {x}, {mult}",
+                "sel {x}, {mult}, {x}",
+                "strh {x}, [{out}]",
+                "add {out}, {out}, {plane}",
+                "cmp {ch}, {end}",
+                "bne 2b",
+                "add sp, sp, #8",
+                ch = inout(reg) ch => _,
+                end = in(reg) ch.wrapping_add(n),
+                acc = inout(reg) lanes.as_ptr() => _,
+                out = inout(reg) out.as_mut_ptr().wrapping_add(p) => _,
+                plane = in(reg) plane,
+                base = out(reg) _,
+                mult = out(reg) _,
+                rnd = out(reg) _,
+                right = out(reg) _,
+                x = inout(reg) table.min2 => _,
+                y = inout(reg) table.max2 => _,
+                h = out(reg) _,
+            );
+        }
+        true
+    }
+}
+
+/// Without the `dsp` feature there is no assembly loop: a table is never
+/// built, and the kernels' portable loops requantize every output.
+#[cfg(not(all(feature = "dsp", target_arch = "arm")))]
+pub(super) mod pairs {
+    use super::{ChannelRequant, OutputRange};
+
+    /// Never constructed (uninhabited) without the `dsp` feature.
+    pub(in super::super) enum PairTable<'a> {
+        #[allow(dead_code)] // uninhabited: the lifetime's only carrier
+        Never(core::convert::Infallible, &'a ()),
+    }
+
+    impl<'a> PairTable<'a> {
+        /// Always `None`.
+        pub(in super::super) fn new(_: &'a mut [ChannelRequant], _: &OutputRange) -> Option<Self> {
+            None
+        }
+
+        pub(in super::super) fn channels(&self) -> &[ChannelRequant] {
+            match *self {
+                Self::Never(never, _) => match never {},
+            }
+        }
+
+        pub(in super::super) fn rest_range(&self) -> OutputRange {
+            match *self {
+                Self::Never(never, _) => match never {},
+            }
+        }
+    }
+
+    pub(in super::super) fn requantize(
+        table: &PairTable<'_>,
+        _: &[[i32; 2]],
+        _: &mut [i8],
+        _: usize,
+        _: usize,
+    ) -> bool {
+        match *table {
+            PairTable::Never(never, _) => match never {},
+        }
+    }
+}
+
+/// `⌊(a·b + 2³¹) / 2³²⌋`: the high word of the product, rounded (`SMMULR`
+/// with the core's `dsp` feature on Arm).
+#[inline(always)]
+fn rounding_high_mul(a: i32, b: i32) -> i32 {
+    #[cfg(all(feature = "dsp", target_arch = "arm"))]
+    {
+        super::dsp::smmulr(a, b)
+    }
+    #[cfg(not(all(feature = "dsp", target_arch = "arm")))]
+    {
+        ((i64::from(a) * i64::from(b) + (1 << 31)) >> 32) as i32
     }
 }

@@ -74,6 +74,60 @@ proptest! {
     }
 }
 
+proptest! {
+    /// The short form (a bounded accumulator) and the general one give
+    /// `requantize`'s bits, one output or a pair at a time.
+    #[test]
+    fn channel_requant_matches_requantize(
+        base in -(1i32 << 25)..(1 << 25),
+        taps in 1u32..600,
+        frac in -1.0f64..1.0,
+        m in 0..i32::MAX,
+        shift in -31i32..=30,
+        offset in -128i32..=127,
+        lo in -128i32..=127,
+        width in 0i32..=255,
+        wild in any::<i32>(),
+    ) {
+        let bound = taps << 14;
+        let acc = (frac * f64::from(bound)) as i32;
+        let max = (lo + width).min(127);
+        let range = requant::OutputRange::new(offset, lo, max);
+        for (acc, bound) in [(acc, bound), (wild, u32::MAX)] {
+            let q = requant::ChannelRequant::new(base, (m, shift), bound);
+            let want = requant::requantize(base.wrapping_add(acc), m, shift, offset, lo, max);
+            prop_assert_eq!(q.apply(acc, offset, lo, max), want);
+            prop_assert_eq!(q.apply_as::<false>(acc, offset, lo, max), want);
+            let pair = if q.is_short() { q.pair_as::<true>(acc, 0, &range) } else { q.pair_as::<false>(acc, 0, &range) };
+            prop_assert_eq!(pair[0], want);
+            prop_assert_eq!(pair[1], requant::requantize(base, m, shift, offset, lo, max));
+        }
+        // Within the bound and with a left shift up to 3, the short form
+        // applies to every PTQ-sized base.
+        prop_assert!(requant::ChannelRequant::new(base, (m, shift.min(3)), bound).is_short());
+    }
+
+    /// The `dsp` pair loop's folded rounding term: adding `offset·2^right`
+    /// before the shift is adding `offset` after it.
+    #[test]
+    fn folded_offset_is_exact(
+        h in -(1i32 << 29)..(1 << 29),
+        m in 0..i32::MAX,
+        right in 1i32..=31,
+        offset in -128i32..=127,
+    ) {
+        let q = requant::ChannelRequant::new(0, (m, -right), 0);
+        if let Some(folded) = q.folded_round(offset) {
+            let sign = h >> 31;
+            let plain = (h.wrapping_add(q.round).wrapping_add(sign) >> q.right) + offset;
+            prop_assert_eq!(h.wrapping_add(folded).wrapping_add(sign) >> q.right, plain);
+        } else {
+            // Only a large right shift with an offset can overflow.
+            prop_assert!(right >= 22 && offset != 0);
+        }
+    }
+}
+
 #[test]
 fn srdhm_saturates_and_rdbpot_rounds() {
     assert_eq!(

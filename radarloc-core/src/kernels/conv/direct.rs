@@ -18,7 +18,7 @@
 //! a padding cell holds `x = −off`, so it adds nothing).
 
 use super::super::params::{Activation, OffsetParams};
-use super::super::requant::ChannelRequant;
+use super::super::requant::{ChannelRequant, OutputRange};
 use super::Conv;
 use crate::error::Error;
 
@@ -78,6 +78,7 @@ fn convolve_w<const RS: usize>(conv: &Conv<'_, '_>, out: &mut [i8]) -> Result<()
         activation: Activation { min, max },
         ..
     } = conv.params;
+    let range = OutputRange::new(output_offset, min, max);
     if RS != row_stride(w) || cin * 9 != taps || conv.out.w != w || conv.out.h != h {
         return Err(Error::OperandShape);
     }
@@ -92,7 +93,11 @@ fn convolve_w<const RS: usize>(conv: &Conv<'_, '_>, out: &mut [i8]) -> Result<()
     }
     let channel = |co: usize| -> Result<ChannelRequant, Error> {
         let base = bases.get(co).copied().ok_or(Error::OperandShape)?;
-        Ok(ChannelRequant::new(base, conv.channel(co)?.quant))
+        Ok(ChannelRequant::new(
+            base,
+            conv.channel(co)?.quant,
+            conv.sum_bound(),
+        ))
     };
     let filter = conv.filter.get(..cout * taps).ok_or(Error::OperandShape)?;
     // One output row's blocks of a channel pair (w ≤ 64).
@@ -116,14 +121,11 @@ fn convolve_w<const RS: usize>(conv: &Conv<'_, '_>, out: &mut [i8]) -> Result<()
                 let Some(y) = out.get_mut(row..row + w) else {
                     return;
                 };
-                for (o, b) in y.as_chunks_mut::<2>().0.iter_mut().zip(blocks.iter()) {
-                    let (Some(&a), Some(&c)) = (b.get(lane), b.get(lane + 1)) else {
-                        return;
-                    };
-                    *o = [
-                        q.apply(a, output_offset, min, max),
-                        q.apply(c, output_offset, min, max),
-                    ];
+                // The form is the channel's, chosen once for its row.
+                if q.is_short() {
+                    requantize_row::<true>(y, blocks, lane, q, &range);
+                } else {
+                    requantize_row::<false>(y, blocks, lane, q, &range);
                 }
             };
             put(row0, &q0, 0);
@@ -133,6 +135,24 @@ fn convolve_w<const RS: usize>(conv: &Conv<'_, '_>, out: &mut [i8]) -> Result<()
         }
     }
     Ok(())
+}
+
+/// One channel's output row from lanes `lane`, `lane + 1` of its blocks
+/// (two pixels each), requantized in the short form if `SHORT`.
+#[inline(always)]
+fn requantize_row<const SHORT: bool>(
+    y: &mut [i8],
+    blocks: &[[i32; 4]],
+    lane: usize,
+    q: &ChannelRequant,
+    range: &OutputRange,
+) {
+    for (o, b) in y.as_chunks_mut::<2>().0.iter_mut().zip(blocks) {
+        let (Some(&a), Some(&c)) = (b.get(lane), b.get(lane + 1)) else {
+            return;
+        };
+        *o = q.pair_as::<SHORT>(a, c, range);
+    }
 }
 
 /// Copies input rows `y − 1`, `y`, `y + 1` of every channel into `strip`

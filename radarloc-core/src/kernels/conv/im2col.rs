@@ -14,7 +14,7 @@
 //! `arm_nn_mat_mult_kernel_s8_s16`); the dot products are [`super::dot`].
 
 use super::super::params::{Activation, OffsetParams, Window};
-use super::super::requant::ChannelRequant;
+use super::super::requant::{pairs, ChannelRequant, OutputRange};
 use super::dot::{dot_2x2, pairs_2x2, Columns};
 use super::Conv;
 use crate::error::Error;
@@ -56,21 +56,58 @@ pub(super) fn pays(conv: &Conv<'_, '_>) -> bool {
 /// (2.5 KiB) are a frame of its own, not added to the direct schedule's.
 #[inline(never)]
 pub(super) fn convolve(conv: &Conv<'_, '_>, out: &mut [i8]) -> Result<(), Error> {
-    let taps = conv.taps;
-    let plane = conv.out.plane();
     let cout = conv.out.c;
     let zero = conv.pad_value().ok_or(Error::OperandShape)?;
     // Per channel: bias + off·Σ w and the requantization, decoded once.
     let mut channels = [ChannelRequant::default(); MAX_COUT];
     let channels = channels.get_mut(..cout).ok_or(Error::OperandShape)?;
     for (co, c) in channels.iter_mut().enumerate() {
-        *c = ChannelRequant::new(conv.folded_bias(co)?, conv.channel(co)?.quant);
+        *c = ChannelRequant::new(
+            conv.folded_bias(co)?,
+            conv.channel(co)?.quant,
+            conv.sum_bound(),
+        );
     }
     let OffsetParams {
         output_offset,
         activation: Activation { min, max },
         ..
     } = conv.params;
+    let range = OutputRange::new(output_offset, min, max);
+    // One loop per requantization form, chosen once for the layer (a
+    // branch per output cost ~8 instructions); with the `dsp` feature the
+    // pixel pairs' outputs in assembly where every channel allows it.
+    if !channels.iter().all(ChannelRequant::is_short) {
+        return pixels::<false>(conv, channels, None, zero, &range, out);
+    }
+    if let Some(table) = pairs::PairTable::new(channels, &range) {
+        return pixels::<true>(
+            conv,
+            table.channels(),
+            Some(&table),
+            zero,
+            &table.rest_range(),
+            out,
+        );
+    }
+    pixels::<true>(conv, channels, None, zero, &range, out)
+}
+
+/// The pixel loop of [`convolve`], requantizing in the short form if
+/// `SHORT` (every channel allows it). Not inlined: one frame for either
+/// form, beside the caller's channel table.
+#[inline(never)]
+fn pixels<const SHORT: bool>(
+    conv: &Conv<'_, '_>,
+    channels: &[ChannelRequant],
+    table: Option<&pairs::PairTable<'_>>,
+    zero: i8,
+    range: &OutputRange,
+    out: &mut [i8],
+) -> Result<(), Error> {
+    let taps = conv.taps;
+    let plane = conv.out.plane();
+    let cout = conv.out.c;
     let filter = conv.filter.get(..cout * taps).ok_or(Error::OperandShape)?;
     // Blocks of one pixel pair (four accumulators per channel pair).
     let mut acc = [[0i32; 4]; MAX_COUT / 2];
@@ -91,34 +128,48 @@ pub(super) fn convolve(conv: &Conv<'_, '_>, out: &mut [i8]) -> Result<(), Error>
         let blocks = acc.get_mut(..pairs).ok_or(Error::OperandShape)?;
         pairs_2x2(filter, taps, &columns, blocks);
         // Each channel's two outputs are adjacent bytes: one bounds check
-        // and a running offset a channel, no multiplication.
-        let mut at = p;
-        let mut put = |at: usize, q: &ChannelRequant, a: i32, b: i32| {
-            let a = q.apply(a, output_offset, min, max);
-            if pair {
-                let b = q.apply(b, output_offset, min, max);
-                if let Some(o) = out.get_mut(at..).and_then(|o| o.first_chunk_mut::<2>()) {
-                    *o = [a, b];
-                }
-            } else if let Some(o) = out.get_mut(at) {
-                *o = a;
+        // a channel, its blocks' lanes in channel order.
+        let lanes = blocks.as_flattened().as_chunks::<2>().0;
+        let in_asm = pair && table.is_some_and(|t| pairs::requantize(t, lanes, out, p, plane));
+        let mut rows = out.chunks_mut(plane.max(1));
+        if in_asm {
+            rows.by_ref().take(lanes.len()).for_each(drop);
+        } else {
+            // `lanes` first: zip stops there without taking another row.
+            for ((&[a, b], q), row) in lanes.iter().zip(channels).zip(rows.by_ref()) {
+                put::<SHORT>(row, p, pair, q, a, b, range);
             }
-        };
-        for (&[s00, s01, s10, s11], q) in blocks.iter().zip(channels.chunks_exact(2)) {
-            if let [q0, q1] = q {
-                put(at, q0, s00, s01);
-                put(at + plane, q1, s10, s11);
-            }
-            at += 2 * plane;
         }
-        if let Some(q) = channels.get(2 * pairs) {
+        if let (Some(q), Some(row)) = (channels.get(2 * pairs), rows.next()) {
             // An odd last channel runs as a pair with itself.
             let w = filter.get(2 * pairs * taps..).ok_or(Error::OperandShape)?;
             let [s00, s01, ..] = dot_2x2(w, w, &columns);
-            put(at, q, s00, s01);
+            put::<SHORT>(row, p, pair, q, s00, s01, range);
         }
     }
     Ok(())
+}
+
+/// Pixels `p` and (if `pair`) `p + 1` of one channel's output plane `row`
+/// from accumulators `a`, `b`.
+#[inline(always)]
+fn put<const SHORT: bool>(
+    row: &mut [i8],
+    p: usize,
+    pair: bool,
+    q: &ChannelRequant,
+    a: i32,
+    b: i32,
+    range: &OutputRange,
+) {
+    let [a, b] = q.pair_as::<SHORT>(a, b, range);
+    if pair {
+        if let Some(o) = row.get_mut(p..).and_then(|o| o.first_chunk_mut::<2>()) {
+            *o = [a, b];
+        }
+    } else if let Some(o) = row.get_mut(p) {
+        *o = a;
+    }
 }
 
 /// Writes output pixel `p`'s patch into `column` (`taps` entries in

@@ -128,6 +128,13 @@ impl<'b> Conv<'_, 'b> {
             .wrapping_add(sum.wrapping_mul(self.params.input_offset)))
     }
 
+    /// The largest `|Σ w·x|` over a patch of raw `i8` operands (padding
+    /// taps hold an `i8` too): `taps·128²`, for
+    /// [`super::requant::ChannelRequant::new`].
+    fn sum_bound(&self) -> u32 {
+        u32::try_from(self.taps).map_or(u32::MAX, |t| t.saturating_mul(1 << 14))
+    }
+
     /// Output channel `co`'s operands.
     #[inline(always)]
     fn channel(&self, co: usize) -> Result<Channel<'b>, Error> {
