@@ -467,6 +467,101 @@ pub(super) mod pairs {
     }
 }
 
+#[cfg(all(feature = "dsp", target_arch = "arm"))]
+#[allow(unsafe_code)] // one loop of loads, DSP arithmetic and halfword stores
+impl Row for ChannelRequant {
+    /// One channel's output row in the short form: lanes `lane`,
+    /// `lane + 1` of each block (two adjacent pixels) into two bytes of
+    /// `out`, for `min(out.len() / 2, blocks.len())` blocks. `false`
+    /// (nothing written) unless the channel allows the folded form
+    /// ([`ChannelRequant::folded_round`]) and `lane ≤ 2`. 10.5
+    /// instructions an output on a Cortex-M4, the channel's constants in
+    /// registers for the whole row.
+    fn requantize_row(
+        &self,
+        range: &OutputRange,
+        blocks: &[[i32; 4]],
+        lane: usize,
+        out: &mut [i8],
+    ) -> bool {
+        let n = (out.len() / 2).min(blocks.len());
+        let Some(round) = self.folded_round(range.offset) else {
+            return false;
+        };
+        if n == 0 || lane > 2 {
+            return n == 0;
+        }
+        let acc = blocks.as_ptr().cast::<i32>().wrapping_add(lane);
+        let dst = out.as_mut_ptr();
+        // SAFETY: reads lanes `lane`, `lane + 1` (≤ 3, checked) of the
+        // first `n ≤ blocks.len()` blocks (16 bytes each, word-aligned:
+        // LDRD with post-increment 16) and writes `2·n ≤ out.len()` bytes
+        // of `out` as halfwords (STRH may be unaligned on Armv7E-M /
+        // Armv8-M Mainline). No stack; flags clobbered (SSUB8 sets GE).
+        unsafe {
+            core::arch::asm!(
+                "2:",
+                "ldrd {x}, {y}, [{acc}], #16",
+                "add {x}, {base}, {x}, lsl #1",
+                "smmulr {h}, {x}, {mult}",
+                "add {x}, {h}, {rnd}",
+                "add {x}, {x}, {h}, asr #31",
+                "asr {x}, {x}, {right}",
+                "ssat {x}, #8, {x}",
+                "add {y}, {base}, {y}, lsl #1",
+                "smmulr {h}, {y}, {mult}",
+                "add {y}, {h}, {rnd}",
+                "add {y}, {y}, {h}, asr #31",
+                "asr {y}, {y}, {right}",
+                "ssat {y}, #8, {y}",
+                "bfi {x}, {y}, #8, #8",
+                "ssub8 {h}, {x}, {min2}",
+                "sel {x}, {x}, {min2}",
+                "ssub8 {h}, {x}, {max2}",
+                "sel {x}, {max2}, {x}",
+                "strh {x}, [{out}], #2",
+                "cmp {out}, {end}",
+                "bne 2b",
+                acc = inout(reg) acc => _,
+                out = inout(reg) dst => _,
+                end = in(reg) dst.wrapping_add(2 * n),
+                base = in(reg) self.base.wrapping_shl(1),
+                mult = in(reg) self.multiplier,
+                rnd = in(reg) round,
+                right = in(reg) u32::from(self.right),
+                min2 = in(reg) range.min2,
+                max2 = in(reg) range.max2,
+                x = out(reg) _,
+                y = out(reg) _,
+                h = out(reg) _,
+                options(nostack)
+            );
+        }
+        true
+    }
+}
+
+#[cfg(not(all(feature = "dsp", target_arch = "arm")))]
+impl Row for ChannelRequant {
+    /// No assembly without the `dsp` feature: `false`, nothing written.
+    fn requantize_row(&self, _: &OutputRange, _: &[[i32; 4]], _: usize, _: &mut [i8]) -> bool {
+        false
+    }
+}
+
+/// A channel's output row requantized by an assembly loop
+/// ([`ChannelRequant`]'s implementation; `false` where it does not apply).
+pub(super) trait Row {
+    /// See the implementation.
+    fn requantize_row(
+        &self,
+        range: &OutputRange,
+        blocks: &[[i32; 4]],
+        lane: usize,
+        out: &mut [i8],
+    ) -> bool;
+}
+
 /// Without the `dsp` feature there is no assembly loop: a table is never
 /// built, and the kernels' portable loops requantize every output.
 #[cfg(not(all(feature = "dsp", target_arch = "arm")))]

@@ -18,7 +18,7 @@
 //! a padding cell holds `x = −off`, so it adds nothing).
 
 use super::super::params::{Activation, OffsetParams};
-use super::super::requant::{ChannelRequant, OutputRange};
+use super::super::requant::{ChannelRequant, OutputRange, Row};
 use super::Conv;
 use crate::error::Error;
 
@@ -121,8 +121,10 @@ fn convolve_w<const RS: usize>(conv: &Conv<'_, '_>, out: &mut [i8]) -> Result<()
                 let Some(y) = out.get_mut(row..row + w) else {
                     return;
                 };
-                // The form is the channel's, chosen once for its row.
-                if q.is_short() {
+                // The form is the channel's, chosen once for its row (in
+                // assembly with the `dsp` feature where it applies).
+                if q.requantize_row(&range, blocks, lane, y) {
+                } else if q.is_short() {
                     requantize_row::<true>(y, blocks, lane, q, &range);
                 } else {
                     requantize_row::<false>(y, blocks, lane, q, &range);
