@@ -2,6 +2,7 @@
 //! CMSIS-NN's depthwise 1×1 in effect.
 
 use super::params::{Dims, LeI32s, OffsetParams, PerChannelQuant};
+use super::requant::{ChannelRequant, OutputRange};
 use crate::error::Error;
 
 /// Per-channel affine (folded BatchNorm) + optional ReLU:
@@ -25,6 +26,11 @@ pub fn affine_s8(
     {
         return Err(Error::OperandShape);
     }
+    let range = OutputRange::new(
+        params.output_offset,
+        params.activation.min,
+        params.activation.max,
+    );
     for (c, ((x, y), &w)) in input
         .chunks_exact(plane)
         .zip(out.chunks_exact_mut(plane))
@@ -34,10 +40,38 @@ pub fn affine_s8(
         let b = bias.get(c).ok_or(Error::OperandShape)?;
         let mq = quant.get(c).ok_or(Error::OperandShape)?;
         let w = i32::from(w);
-        for (o, &v) in y.iter_mut().zip(x) {
-            let acc = b.wrapping_add(w * (i32::from(v) + params.input_offset));
-            *o = params.requantize(acc, mq);
+        // `b + w·(v + off)` as base `b + w·off` plus `w·v`, |w·v| ≤ 2¹⁴.
+        let q = ChannelRequant::new(
+            b.wrapping_add(w.wrapping_mul(params.input_offset)),
+            mq,
+            1 << 14,
+        );
+        if q.is_short() {
+            channel::<true>(&q, w, x, y, &range);
+        } else {
+            channel::<false>(&q, w, x, y, &range);
         }
     }
     Ok(())
+}
+
+/// One channel's plane, two outputs at a time, in the form `SHORT` chooses
+/// ([`ChannelRequant::pair_as`]).
+#[inline(always)]
+fn channel<const SHORT: bool>(
+    q: &ChannelRequant,
+    w: i32,
+    x: &[i8],
+    y: &mut [i8],
+    range: &OutputRange,
+) {
+    let (xs, xt) = x.as_chunks::<2>();
+    let (ys, yt) = y.as_chunks_mut::<2>();
+    for (o, &[a, b]) in ys.iter_mut().zip(xs) {
+        *o = q.pair_as::<SHORT>(w * i32::from(a), w * i32::from(b), range);
+    }
+    for (o, &a) in yt.iter_mut().zip(xt) {
+        let [v, _] = q.pair_as::<SHORT>(w * i32::from(a), 0, range);
+        *o = v;
+    }
 }

@@ -138,11 +138,15 @@ mod dsp {
             let (w1q, w1t) = w1.as_chunks::<4>();
             let (mut s0, mut s1) = (0i32, 0i32);
             let quads = self.quads.get(..self.n).unwrap_or(&[]);
-            for ((a, b), &[xe, xo]) in w0q.iter().zip(w1q).zip(quads) {
-                let (a0, a1) = halves(word(a));
-                let (b0, b1) = halves(word(b));
-                s0 = smlad(a1, xo, smlad(a0, xe, s0));
-                s1 = smlad(b1, xo, smlad(b0, xe, s1));
+            if let Some(s) = quad_pairs(w0q, w1q, quads) {
+                (s0, s1) = s;
+            } else {
+                for ((a, b), &[xe, xo]) in w0q.iter().zip(w1q).zip(quads) {
+                    let (a0, a1) = halves(word(a));
+                    let (b0, b1) = halves(word(b));
+                    s0 = smlad(a1, xo, smlad(a0, xe, s0));
+                    s1 = smlad(b1, xo, smlad(b0, xe, s1));
+                }
             }
             for ((&a, &b), &x) in w0t.iter().zip(w1t).zip(self.tail) {
                 let x = i32::from(x) + self.offset;
@@ -151,6 +155,66 @@ mod dsp {
             }
             (s0, s1)
         }
+    }
+
+    /// Both rows' dot products with the prepared quads, in assembly two
+    /// quads (16 MACs) a pass: 24 instructions, against ~32 for the
+    /// compiled loop. `None` unless the three lengths are one even,
+    /// non-zero count.
+    #[allow(unsafe_code)] // one loop of loads and DSP multiply-accumulates
+    fn quad_pairs(w0: &[[i8; 4]], w1: &[[i8; 4]], quads: &[[u32; 2]]) -> Option<(i32, i32)> {
+        let n = quads.len();
+        if n == 0 || !n.is_multiple_of(2) || w0.len() != n || w1.len() != n {
+            return None;
+        }
+        let (mut s0, mut s1) = (0i32, 0i32);
+        // SAFETY: reads `n` words from each filter row (LDR, unaligned
+        // allowed on Armv7E-M / Armv8-M Mainline) and `n` quads (8 bytes,
+        // word-aligned: LDRD) from `quads`: `n` is every slice's length,
+        // even and non-zero, so the do-while's passes of two end exactly
+        // at `end`. Registers only besides those loads; flags from CMP.
+        unsafe {
+            core::arch::asm!(
+                "2:",
+                "ldr {a}, [{p0}], #4",
+                "ldr {b}, [{p1}], #4",
+                "ldrd {xe}, {xo}, [{px}], #8",
+                "sxtb16 {t}, {a}",
+                "sxtb16 {a}, {a}, ror #8",
+                "smlad {s0}, {t}, {xe}, {s0}",
+                "smlad {s0}, {a}, {xo}, {s0}",
+                "sxtb16 {t}, {b}",
+                "sxtb16 {b}, {b}, ror #8",
+                "smlad {s1}, {t}, {xe}, {s1}",
+                "smlad {s1}, {b}, {xo}, {s1}",
+                "ldr {a}, [{p0}], #4",
+                "ldr {b}, [{p1}], #4",
+                "ldrd {xe}, {xo}, [{px}], #8",
+                "sxtb16 {t}, {a}",
+                "sxtb16 {a}, {a}, ror #8",
+                "smlad {s0}, {t}, {xe}, {s0}",
+                "smlad {s0}, {a}, {xo}, {s0}",
+                "sxtb16 {t}, {b}",
+                "sxtb16 {b}, {b}, ror #8",
+                "smlad {s1}, {t}, {xe}, {s1}",
+                "smlad {s1}, {b}, {xo}, {s1}",
+                "cmp {px}, {end}",
+                "bne 2b",
+                p0 = inout(reg) w0.as_ptr() => _,
+                p1 = inout(reg) w1.as_ptr() => _,
+                px = inout(reg) quads.as_ptr() => _,
+                end = in(reg) quads.as_ptr().wrapping_add(n),
+                s0 = inout(reg) s0,
+                s1 = inout(reg) s1,
+                a = out(reg) _,
+                b = out(reg) _,
+                t = out(reg) _,
+                xe = out(reg) _,
+                xo = out(reg) _,
+                options(nostack, readonly)
+            );
+        }
+        Some((s0, s1))
     }
 
     /// [`super::for_each_output`] over the prepared input, two outputs at

@@ -59,6 +59,21 @@ proptest! {
     }
 
     #[test]
+    fn requantize_matches_wide_arithmetic(
+        wide in any::<i32>(),
+        small in -(1i32 << 26)..(1 << 26),
+        m in 0..i32::MAX,
+        shift in -31i32..=30,
+        offset in -128i32..=127,
+        lo in -128i32..=127,
+    ) {
+        for x in [wide, small, small >> 8] {
+            let want = (mbqm_i128(x, m, shift).wrapping_add(offset)).clamp(lo, 127).clamp(-128, 127) as i8;
+            prop_assert_eq!(requant::requantize(x, m, shift, offset, lo, 127), want);
+        }
+    }
+
+    #[test]
     fn rdbpot_matches_wide_arithmetic(x in any::<i32>(), e in 0i32..=31) {
         let (h, d) = (i128::from(x), 1i128 << e);
         let mag = (h.abs() + d / 2) / d;
