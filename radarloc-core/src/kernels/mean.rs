@@ -1,6 +1,7 @@
 //! Mean of equal channel groups (UNet++'s mean of its decoder outputs).
 
 use super::params::{OffsetParams, PerTensorQuant};
+use super::requant::{ChannelRequant, OutputRange};
 use crate::error::Error;
 
 /// Mean of `groups` equal consecutive channel groups:
@@ -23,6 +24,27 @@ pub fn mean_s8(
         // UNet++'s mean of its three decoder outputs: three slices in step
         // (the strided loop of the general case was ~85 instructions an
         // output on the M4).
+        let q = ChannelRequant::new(base, quant.pair(), 3 * 128);
+        if q.is_short() {
+            let range = OutputRange::new(
+                params.output_offset,
+                params.activation.min,
+                params.activation.max,
+            );
+            let sum = |a: &[i8; 2], b: &[i8; 2], c: &[i8; 2], k: usize| {
+                i32::from(a[k]) + i32::from(b[k]) + i32::from(c[k])
+            };
+            let (ys, y_tail) = out.as_chunks_mut::<2>();
+            let ((a2, at), (b2, bt), (c2, ct)) =
+                (a.as_chunks::<2>(), b.as_chunks::<2>(), c.as_chunks::<2>());
+            for (y, ((a, b), c)) in ys.iter_mut().zip(a2.iter().zip(b2).zip(c2)) {
+                *y = q.pair_as::<true>(sum(a, b, c, 0), sum(a, b, c, 1), &range);
+            }
+            for (y, ((&a, &b), &c)) in y_tail.iter_mut().zip(at.iter().zip(bt).zip(ct)) {
+                *y = q.pair_as::<true>(i32::from(a) + i32::from(b) + i32::from(c), 0, &range)[0];
+            }
+            return Ok(());
+        }
         for (y, ((&a, &b), &c)) in out.iter_mut().zip(a.iter().zip(b).zip(c)) {
             let acc = base.wrapping_add(i32::from(a) + i32::from(b) + i32::from(c));
             *y = params.requantize(acc, quant.pair());
