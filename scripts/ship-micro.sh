@@ -14,8 +14,10 @@
 # gp16x arm), the images the model trained on; without it, the ten of
 # DATASET.
 # The calibration set (the first training traversal, or every third scan
-# of three of them) and percentile are chosen on the validation traversal (never a test
-# one): those whose int8 mean translation error there is lowest.
+# of three of them), percentile and range equalization (on, or off for
+# weights trained quantization-aware, which saw the plain ranges) are
+# chosen on the validation traversal (never a test one): those whose int8
+# mean translation error there is lowest.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 weights=$1
@@ -50,27 +52,33 @@ calib_sets=("$data/${train_seqs[0]}" "$spread")
 label() { if [ "$(wc -w <<< "$1")" = 1 ]; then echo "one training traversal"; else echo "every 3rd scan of three training traversals"; fi; }
 best=""
 best_set=""
+best_eq=""
 best_err=""
 for c in "${calib_sets[@]}"; do
   for p in 99.9 99.99; do
-    # shellcheck disable=SC2086 # $c is a list of folders
-    $R pack --weights "$weights" --calibrate $c --percentile "$p" --out "$tmp/micro.rlm" >/dev/null
-    err=$($R eval --model "$tmp/micro.rlm" --data "$data" --seqs "$val_seq" --every 5 \
-          | awk -F'|' '$2 ~ /^ all / { split($6, a, " "); print a[1] }')
-    echo "calibration on $(label "$c"), percentile $p: int8 mean translation error on the validation traversal $err m"
-    if [ -z "$best" ] || awk -v a="$err" -v b="$best_err" 'BEGIN { exit !(a < b) }'; then
-      best=$p
-      best_set=$c
-      best_err=$err
-    fi
+    for eq in on off; do
+      flag=(); [ "$eq" = off ] && flag=(--no-equalize)
+      # shellcheck disable=SC2086 # $c is a list of folders
+      $R pack --weights "$weights" --calibrate $c --percentile "$p" "${flag[@]}" --out "$tmp/micro.rlm" >/dev/null
+      err=$($R eval --model "$tmp/micro.rlm" --data "$data" --seqs "$val_seq" --every 5 \
+            | awk -F'|' '$2 ~ /^ all / { split($6, a, " "); print a[1] }')
+      echo "calibration on $(label "$c"), percentile $p, equalization $eq: int8 mean translation error on the validation traversal $err m"
+      if [ -z "$best" ] || awk -v a="$err" -v b="$best_err" 'BEGIN { exit !(a < b) }'; then
+        best=$p
+        best_set=$c
+        best_eq=$eq
+        best_err=$err
+      fi
+    done
   done
 done
-echo "chosen: calibration on $(label "$best_set"), percentile $best"
+echo "chosen: calibration on $(label "$best_set"), percentile $best, equalization $best_eq"
+eq_flag=(); [ "$best_eq" = off ] && eq_flag=(--no-equalize)
 
 cp "$weights" fixtures/models/micro.safetensors
 # shellcheck disable=SC2086
 $R pack --weights fixtures/models/micro.safetensors --calibrate $best_set \
-  --percentile "$best" --fix-noise-data "$data/$val_seq" \
+  --percentile "$best" "${eq_flag[@]}" --fix-noise-data "$data/$val_seq" \
   --equalized-weights "$tmp/equalized.safetensors" --out fixtures/models/micro.rlm
 $R golden --model fixtures/models/micro.rlm --out fixtures/golden --scans \
   fixtures/sim/2019-01-10-13-30-44/radar/1547127044000000.png \
@@ -83,7 +91,7 @@ $R eval --model fixtures/models/micro.rlm --weights fixtures/models/micro.safete
 $R eval --model fixtures/models/micro.rlm --weights fixtures/models/micro.safetensors \
   --data "$data" --seqs "${test_seqs[@]}" --every 5 "${baseline[@]}" \
   --out docs/eval | tee docs/eval/table.md
-echo "calibration on $(label "$best_set"), percentile $best (chosen on $val_seq)" >> docs/eval/table.md
+echo "calibration on $(label "$best_set"), percentile $best, equalization $best_eq (chosen on $val_seq)" >> docs/eval/table.md
 # The pose filter on every scan of the test traversals (wheel-gyro odometry,
 # the fix noise calibrated into the blob on the validation traversal).
 $R eval --model fixtures/models/micro.rlm --data "$data" --seqs "${test_seqs[@]}" --filter \
