@@ -31,14 +31,14 @@ pub fn mean_s8(
                 params.activation.min,
                 params.activation.max,
             );
-            let sum = |a: &[i8; 2], b: &[i8; 2], c: &[i8; 2], k: usize| {
-                i32::from(a[k]) + i32::from(b[k]) + i32::from(c[k])
-            };
+            let sum = |x: i8, y: i8, z: i8| i32::from(x) + i32::from(y) + i32::from(z);
             let (ys, y_tail) = out.as_chunks_mut::<2>();
             let ((a2, at), (b2, bt), (c2, ct)) =
                 (a.as_chunks::<2>(), b.as_chunks::<2>(), c.as_chunks::<2>());
-            for (y, ((a, b), c)) in ys.iter_mut().zip(a2.iter().zip(b2).zip(c2)) {
-                *y = q.pair_as::<true>(sum(a, b, c, 0), sum(a, b, c, 1), &range);
+            for (y, ((&[a0, a1], &[b0, b1]), &[c0, c1])) in
+                ys.iter_mut().zip(a2.iter().zip(b2).zip(c2))
+            {
+                *y = q.pair_as::<true>(sum(a0, b0, c0), sum(a1, b1, c1), &range);
             }
             for (y, ((&a, &b), &c)) in y_tail.iter_mut().zip(at.iter().zip(bt).zip(ct)) {
                 *y = q.pair_as::<true>(i32::from(a) + i32::from(b) + i32::from(c), 0, &range)[0];
