@@ -157,6 +157,26 @@ mod dsp {
         }
     }
 
+    /// One quad of both rows: the filter words loaded and split, the
+    /// prepared input pair, four `SMLAD`s.
+    macro_rules! quad {
+        () => {
+            concat!(
+                "ldr {a}, [{p0}], #4\n",
+                "ldr {b}, [{p1}], #4\n",
+                "ldrd {xe}, {xo}, [{px}], #8\n",
+                "sxtb16 {t}, {a}\n",
+                "sxtb16 {a}, {a}, ror #8\n",
+                "smlad {s0}, {t}, {xe}, {s0}\n",
+                "smlad {s0}, {a}, {xo}, {s0}\n",
+                "sxtb16 {t}, {b}\n",
+                "sxtb16 {b}, {b}, ror #8\n",
+                "smlad {s1}, {t}, {xe}, {s1}\n",
+                "smlad {s1}, {b}, {xo}, {s1}\n",
+            )
+        };
+    }
+
     /// Both rows' dot products with the prepared quads, in assembly two
     /// quads (16 MACs) a pass: 24 instructions, against ~32 for the
     /// compiled loop. `None` unless the three lengths are one even,
@@ -176,28 +196,8 @@ mod dsp {
         unsafe {
             core::arch::asm!(
                 "2:",
-                "ldr {a}, [{p0}], #4",
-                "ldr {b}, [{p1}], #4",
-                "ldrd {xe}, {xo}, [{px}], #8",
-                "sxtb16 {t}, {a}",
-                "sxtb16 {a}, {a}, ror #8",
-                "smlad {s0}, {t}, {xe}, {s0}",
-                "smlad {s0}, {a}, {xo}, {s0}",
-                "sxtb16 {t}, {b}",
-                "sxtb16 {b}, {b}, ror #8",
-                "smlad {s1}, {t}, {xe}, {s1}",
-                "smlad {s1}, {b}, {xo}, {s1}",
-                "ldr {a}, [{p0}], #4",
-                "ldr {b}, [{p1}], #4",
-                "ldrd {xe}, {xo}, [{px}], #8",
-                "sxtb16 {t}, {a}",
-                "sxtb16 {a}, {a}, ror #8",
-                "smlad {s0}, {t}, {xe}, {s0}",
-                "smlad {s0}, {a}, {xo}, {s0}",
-                "sxtb16 {t}, {b}",
-                "sxtb16 {b}, {b}, ror #8",
-                "smlad {s1}, {t}, {xe}, {s1}",
-                "smlad {s1}, {b}, {xo}, {s1}",
+                quad!(),
+                quad!(),
                 "cmp {px}, {end}",
                 "bne 2b",
                 p0 = inout(reg) w0.as_ptr() => _,

@@ -184,37 +184,23 @@ impl ChannelRequant {
     }
 
     /// `clamp(MBQM(base + acc) + output_offset)`: the bits of
-    /// [`requantize`] with the same base, multiplier and shift.
+    /// [`requantize`] with the same base, multiplier and shift, in the form
+    /// the channel allows.
     #[cfg(test)]
     pub(super) fn apply(&self, acc: i32, offset: i32, min: i32, max: i32) -> i8 {
-        if self.short {
-            self.apply_short(acc, offset, min, max)
+        let q = if self.short {
+            self.scaled_short(acc)
         } else {
-            self.apply_general(acc, offset, min, max)
-        }
-    }
-
-    /// [`ChannelRequant::apply`] with the form chosen by the caller: for a
-    /// loop over channels that all allow the short form (`SHORT`; the
-    /// caller has checked [`ChannelRequant::is_short`] — on a channel that
-    /// does not, the result is wrong, though never undefined) or not.
-    #[cfg(test)]
-    pub(super) fn apply_as<const SHORT: bool>(
-        &self,
-        acc: i32,
-        offset: i32,
-        min: i32,
-        max: i32,
-    ) -> i8 {
-        if SHORT {
-            self.apply_short(acc, offset, min, max)
-        } else {
-            self.apply_general(acc, offset, min, max)
-        }
+            self.scaled_general(acc)
+        };
+        clamp_s8(q.wrapping_add(offset), min, max)
     }
 
     /// Two accumulators of this channel, each as [`ChannelRequant::apply`]
-    /// gives it, in the form `SHORT` chooses (as [`ChannelRequant::apply_as`]).
+    /// gives it: in the short form if `SHORT` (the caller has checked
+    /// [`ChannelRequant::is_short`] for every channel of its loop; on one
+    /// that does not allow it the result is wrong, though never undefined),
+    /// else in the general form.
     #[inline(always)]
     pub(super) fn pair_as<const SHORT: bool>(
         &self,
@@ -227,18 +213,6 @@ impl ChannelRequant {
         } else {
             range.clamp_pair(self.scaled_general(a), self.scaled_general(b))
         }
-    }
-
-    /// [`ChannelRequant::apply`] in the short form.
-    #[cfg(test)]
-    fn apply_short(&self, acc: i32, offset: i32, min: i32, max: i32) -> i8 {
-        clamp_s8(self.scaled_short(acc).wrapping_add(offset), min, max)
-    }
-
-    /// [`ChannelRequant::apply`] in the general form.
-    #[cfg(test)]
-    fn apply_general(&self, acc: i32, offset: i32, min: i32, max: i32) -> i8 {
-        clamp_s8(self.scaled_general(acc).wrapping_add(offset), min, max)
     }
 
     /// `MBQM(base + acc)` in the short form.

@@ -112,7 +112,7 @@ proptest! {
             let q = requant::ChannelRequant::new(base, (m, shift), bound);
             let want = requant::requantize(base.wrapping_add(acc), m, shift, offset, lo, max);
             prop_assert_eq!(q.apply(acc, offset, lo, max), want);
-            prop_assert_eq!(q.apply_as::<false>(acc, offset, lo, max), want);
+            prop_assert_eq!(q.pair_as::<false>(acc, 0, &range)[0], want);
             let pair = if q.is_short() { q.pair_as::<true>(acc, 0, &range) } else { q.pair_as::<false>(acc, 0, &range) };
             prop_assert_eq!(pair[0], want);
             prop_assert_eq!(pair[1], requant::requantize(base, m, shift, offset, lo, max));
