@@ -6,7 +6,7 @@
 # than one 2-thread process, and one leaves a core for other work).
 # Resumable: run it again after a stop.
 #
-#   bash scripts/train-torch.sh DATASET INPUTS OUT [ARM ...]     (default: gp; also total, gp16, gp16x, gp16x-ft, total-ft, qat, qat-low)
+#   bash scripts/train-torch.sh DATASET INPUTS OUT [ARM ...]     (default: gp; also total, gp16, gp16x, gp16x-ft, total-ft, qat, qat-low, gp16x-long)
 #
 # DATASET is `radarloc simulate --out DATASET --validation 1 --extra-train 5`
 # (the default 5 + 5 traversals, one validation traversal, five more
@@ -63,7 +63,10 @@ for arm in "${arms[@]}"; do
       extra=(--samples-per-batch 16 --scans-per-sample 1 --train $TRAIN $EXTRA --epochs 12
              --lr "$lr" --lr-min 1e-6 --warmup-steps 200 --qat --beta0 -3.0 --gamma0 -4.8
              --init "$out/gp16x-ft/best.safetensors") ;;
-    *) echo "unknown arm $arm (gp, total, gp16, gp16x, gp16x-ft, total-ft, qat, qat-low)"; exit 2 ;;
+    # gp16x with twice the schedule (60 epochs, one cosine cycle): whether
+    # the float model's error (the median target's limit) falls with steps.
+    gp16x-long) extra=(--samples-per-batch 16 --scans-per-sample 1 --train $TRAIN $EXTRA --epochs 60) ;;
+    *) echo "unknown arm $arm (gp, total, gp16, gp16x, gp16x-ft, total-ft, qat, qat-low, gp16x-long)"; exit 2 ;;
   esac
   python3 -m radarloc_train.train "${common[@]}" "${extra[@]}" --out "$out/$arm" > "$out/$arm.log" 2>&1 &
 done
