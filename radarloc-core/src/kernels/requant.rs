@@ -299,6 +299,54 @@ impl OutputRange {
     }
 }
 
+/// The short form on two accumulators `{x}`, `{y}` of one channel with
+/// the output offset folded into `{rnd}` (registers `{base}` = the base,
+/// `{mult}` = M0, `{right}` = the right shift, `{h}` scratch):
+/// `h = SMMULR(2·(base + a), M0)`, `q = (h + round' − [h < 0]) >> right`,
+/// saturated to `i8`, then both bytes in one halfword of `{x}`.
+#[cfg(all(feature = "dsp", target_arch = "arm"))]
+macro_rules! short_pair {
+    () => {
+        concat!(
+            "add {x}, {base}, {x}, lsl #1\n",
+            "smmulr {h}, {x}, {mult}\n",
+            "add {x}, {h}, {rnd}\n",
+            "add {x}, {x}, {h}, asr #31\n",
+            "asr {x}, {x}, {right}\n",
+            "ssat {x}, #8, {x}\n",
+            "add {y}, {base}, {y}, lsl #1\n",
+            "smmulr {h}, {y}, {mult}\n",
+            "add {y}, {h}, {rnd}\n",
+            "add {y}, {y}, {h}, asr #31\n",
+            "asr {y}, {y}, {right}\n",
+            "ssat {y}, #8, {y}\n",
+            "bfi {x}, {y}, #8, #8\n",
+        )
+    };
+}
+
+/// Both bytes of `{x}` clamped lane-wise to `[min, max]` (registers holding
+/// the limit in bytes 0 and 1): the max, then the min, `{h}` scratch.
+#[cfg(all(feature = "dsp", target_arch = "arm"))]
+macro_rules! clamp_pair {
+    ($min:literal, $max:literal) => {
+        concat!(
+            "ssub8 {h}, {x}, ",
+            $min,
+            "\n",
+            "sel {x}, {x}, ",
+            $min,
+            "\n",
+            "ssub8 {h}, {x}, ",
+            $max,
+            "\n",
+            "sel {x}, ",
+            $max,
+            ", {x}\n",
+        )
+    };
+}
+
 /// The two-pixel output loop of the im2col schedule in assembly: every
 /// channel's pair of accumulators requantized in the short form and stored
 /// as one halfword (13.5 instructions an output on a Cortex-M4, against
@@ -398,26 +446,9 @@ pub(super) mod pairs {
                 "ldrb {right}, [{ch}, #-3]",
                 "lsl {base}, {base}, #1",
                 "ldrd {x}, {y}, [{acc}], #8",
-                // h = SMMULR(2·(base + a), M0); q = (h + round' − [h < 0]) >> right
-                "add {x}, {base}, {x}, lsl #1",
-                "smmulr {h}, {x}, {mult}",
-                "add {x}, {h}, {rnd}",
-                "add {x}, {x}, {h}, asr #31",
-                "asr {x}, {x}, {right}",
-                "ssat {x}, #8, {x}",
-                "add {y}, {base}, {y}, lsl #1",
-                "smmulr {h}, {y}, {mult}",
-                "add {y}, {h}, {rnd}",
-                "add {y}, {y}, {h}, asr #31",
-                "asr {y}, {y}, {right}",
-                "ssat {y}, #8, {y}",
-                // Both bytes in one halfword, clamped lane-wise: max, then min.
-                "bfi {x}, {y}, #8, #8",
+                short_pair!(),
                 "ldrd {base}, {mult}, [sp]",
-                "ssub8 {h}, {x}, {base}",
-                "sel {x}, {x}, {base}",
-                "ssub8 {h}, {x}, {mult}",
-                "sel {x}, {mult}, {x}",
+                clamp_pair!("{base}", "{mult}"),
                 "strh {x}, [{out}]",
                 "add {out}, {out}, {plane}",
                 "cmp {ch}, {end}",
@@ -443,7 +474,7 @@ pub(super) mod pairs {
 
 #[cfg(all(feature = "dsp", target_arch = "arm"))]
 #[allow(unsafe_code)] // one loop of loads, DSP arithmetic and halfword stores
-impl Row for ChannelRequant {
+impl ChannelRequant {
     /// One channel's output row in the short form: lanes `lane`,
     /// `lane + 1` of each block (two adjacent pixels) into two bytes of
     /// `out`, for `min(out.len() / 2, blocks.len())` blocks. `false`
@@ -451,7 +482,8 @@ impl Row for ChannelRequant {
     /// ([`ChannelRequant::folded_round`]) and `lane ≤ 2`. 10.5
     /// instructions an output on a Cortex-M4, the channel's constants in
     /// registers for the whole row.
-    fn requantize_row(
+    #[inline(always)]
+    pub(super) fn requantize_row(
         &self,
         range: &OutputRange,
         blocks: &[[i32; 4]],
@@ -476,23 +508,8 @@ impl Row for ChannelRequant {
             core::arch::asm!(
                 "2:",
                 "ldrd {x}, {y}, [{acc}], #16",
-                "add {x}, {base}, {x}, lsl #1",
-                "smmulr {h}, {x}, {mult}",
-                "add {x}, {h}, {rnd}",
-                "add {x}, {x}, {h}, asr #31",
-                "asr {x}, {x}, {right}",
-                "ssat {x}, #8, {x}",
-                "add {y}, {base}, {y}, lsl #1",
-                "smmulr {h}, {y}, {mult}",
-                "add {y}, {h}, {rnd}",
-                "add {y}, {y}, {h}, asr #31",
-                "asr {y}, {y}, {right}",
-                "ssat {y}, #8, {y}",
-                "bfi {x}, {y}, #8, #8",
-                "ssub8 {h}, {x}, {min2}",
-                "sel {x}, {x}, {min2}",
-                "ssub8 {h}, {x}, {max2}",
-                "sel {x}, {max2}, {x}",
+                short_pair!(),
+                clamp_pair!("{min2}", "{max2}"),
                 "strh {x}, [{out}], #2",
                 "cmp {out}, {end}",
                 "bne 2b",
@@ -516,24 +533,18 @@ impl Row for ChannelRequant {
 }
 
 #[cfg(not(all(feature = "dsp", target_arch = "arm")))]
-impl Row for ChannelRequant {
+impl ChannelRequant {
     /// No assembly without the `dsp` feature: `false`, nothing written.
-    fn requantize_row(&self, _: &OutputRange, _: &[[i32; 4]], _: usize, _: &mut [i8]) -> bool {
+    #[inline(always)]
+    pub(super) fn requantize_row(
+        &self,
+        _: &OutputRange,
+        _: &[[i32; 4]],
+        _: usize,
+        _: &mut [i8],
+    ) -> bool {
         false
     }
-}
-
-/// A channel's output row requantized by an assembly loop
-/// ([`ChannelRequant`]'s implementation; `false` where it does not apply).
-pub(super) trait Row {
-    /// See the implementation.
-    fn requantize_row(
-        &self,
-        range: &OutputRange,
-        blocks: &[[i32; 4]],
-        lane: usize,
-        out: &mut [i8],
-    ) -> bool;
 }
 
 /// Without the `dsp` feature there is no assembly loop: a table is never

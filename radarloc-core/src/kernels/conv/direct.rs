@@ -18,7 +18,7 @@
 //! a padding cell holds `x = −off`, so it adds nothing).
 
 use super::super::params::{Activation, OffsetParams};
-use super::super::requant::{ChannelRequant, OutputRange, Row};
+use super::super::requant::{ChannelRequant, OutputRange};
 use super::Conv;
 use crate::error::Error;
 
