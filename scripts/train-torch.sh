@@ -6,7 +6,7 @@
 # than one 2-thread process, and one leaves a core for other work).
 # Resumable: run it again after a stop.
 #
-#   bash scripts/train-torch.sh DATASET INPUTS OUT [ARM ...]     (default: gp; also total, gp16, gp16x, gp16x-ft, total-ft, qat, qat-low, gp16x-long)
+#   bash scripts/train-torch.sh DATASET INPUTS OUT [ARM ...]     (default: gp; also total, gp16, gp16x, gp16x-ft, total-ft, qat, qat-low, qat-r2, gp16x-long)
 #
 # DATASET is `radarloc simulate --out DATASET --validation 1 --extra-train 5`
 # (the default 5 + 5 traversals, one validation traversal, five more
@@ -63,10 +63,18 @@ for arm in "${arms[@]}"; do
       extra=(--samples-per-batch 16 --scans-per-sample 1 --train $TRAIN $EXTRA --epochs 12
              --lr "$lr" --lr-min 1e-6 --warmup-steps 200 --qat --beta0 -3.0 --gamma0 -4.8
              --init "$out/gp16x-ft/best.safetensors") ;;
+    # A second quantization-aware cycle, a warm restart of qat's final
+    # weights (needs $out/qat/epoch-012.safetensors; the loss weights start
+    # where qat ended): lr 2e-4 cosine to 1e-6, 16 epochs. QAT's training
+    # loss was still falling at its last epoch and the training scans' own
+    # error is well above zero, so the model is short of steps, not data.
+    qat-r2) extra=(--samples-per-batch 16 --scans-per-sample 1 --train $TRAIN $EXTRA --epochs 16
+                   --lr 2e-4 --lr-min 1e-6 --warmup-steps 300 --qat --beta0 -3.355 --gamma0 -4.640
+                   --init "$out/qat/epoch-012.safetensors") ;;
     # gp16x with twice the schedule (60 epochs, one cosine cycle): whether
     # the float model's error (the median target's limit) falls with steps.
     gp16x-long) extra=(--samples-per-batch 16 --scans-per-sample 1 --train $TRAIN $EXTRA --epochs 60) ;;
-    *) echo "unknown arm $arm (gp, total, gp16, gp16x, gp16x-ft, total-ft, qat, qat-low, gp16x-long)"; exit 2 ;;
+    *) echo "unknown arm $arm (gp, total, gp16, gp16x, gp16x-ft, total-ft, qat, qat-low, qat-r2, gp16x-long)"; exit 2 ;;
   esac
   python3 -m radarloc_train.train "${common[@]}" "${extra[@]}" --out "$out/$arm" > "$out/$arm.log" 2>&1 &
 done
