@@ -11,8 +11,11 @@
 #      extension (target-cpu cortex-m33) and the dsp kernels, and with the
 #      portable kernels: every layer's CRC and the pose bits must equal
 #      fixtures/golden (written by `radarloc golden`).
-#   3. A mutated build (one expected CRC flipped) must fail and name op 37.
-#   4. The cost table: instructions per stage (-icount shift=7), flash/RAM
+#   3. examples/kernels: the assembly-only fast paths (the upsample's table
+#      builder and row loops) against TFLite's general requantization over
+#      400 parameter sets, on the M4F and the M33 with DSP.
+#   4. A mutated build (one expected CRC flipped) must fail and name op 37.
+#   5. The cost table: instructions per stage (-icount shift=7), flash/RAM
 #      from llvm-size, stack high-water mark by painting; then the M4F's
 #      per-op costs by op class next to CMSIS-NN's on the same shapes
 #      (scripts/cmsis-compare.sh, docs/cmsis-nn-micro.tsv).
@@ -59,6 +62,15 @@ echo "== conformance on mps2-an505 (cortex-m33 with DSP, dsp kernels)"
 run_on cortex-m33 mps2-an505 target/m33dsp/thumbv8m.main-none-eabihf/release/examples/conformance | tee target/conformance-mps2-an505-dsp.log
 grep -q '^PASS$' target/conformance-mps2-an505-dsp.log
 grep -q '^cost data-independent=yes$' target/conformance-mps2-an505-dsp.log
+
+echo "== kernels whose fast path is target-only assembly, checked on target"
+cargo build --release --example kernels
+run_on cortex-m4 mps2-an386 "$elf/kernels" | tee target/kernels-mps2-an386.log
+grep -q '^PASS upsample2x_s8' target/kernels-mps2-an386.log
+CARGO_TARGET_DIR=target/m33dsp CARGO_TARGET_THUMBV8M_MAIN_NONE_EABIHF_RUSTFLAGS="-C target-cpu=cortex-m33" \
+  cargo build --release --example kernels --target thumbv8m.main-none-eabihf
+run_on cortex-m33 mps2-an505 target/m33dsp/thumbv8m.main-none-eabihf/release/examples/kernels | tee target/kernels-mps2-an505-dsp.log
+grep -q '^PASS upsample2x_s8' target/kernels-mps2-an505-dsp.log
 
 echo "== a one-bit mismatch is caught and named"
 CARGO_TARGET_DIR=target/mutate cargo build --release --example conformance --features mutate

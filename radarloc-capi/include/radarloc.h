@@ -14,7 +14,7 @@
  *
  * Usage:
  *   static radarloc_context ctx;
- *   static int8_t arena[RADARLOC_MICRO_ARENA_BYTES];
+ *   static int8_t arena[RADARLOC_MICRO_ARENA_BYTES] __attribute__((aligned(8))); (any alignment works; 8 lets the upsample use word-pair loads)
  *   static uint8_t work[RADARLOC_MICRO_WORK_BYTES];
  *   if (radarloc_micro_init(&ctx, blob, blob_len, arena, sizeof arena, work, sizeof work) != RADARLOC_OK) ...
  *   for each row from the radar:

@@ -22,7 +22,7 @@
   } while (0)
 
 static radarloc_context ctx;
-static int8_t arena[RADARLOC_MICRO_ARENA_BYTES];
+static int8_t arena[RADARLOC_MICRO_ARENA_BYTES] __attribute__((aligned(8)));
 static uint8_t work[RADARLOC_MICRO_WORK_BYTES];
 static uint8_t row[RADARLOC_ROW_BYTES];
 

@@ -9,7 +9,8 @@
 //! `RADARLOC_POSE_READY`.
 //!
 //! **Memory.** Nothing is allocated. The caller owns the context, the blob,
-//! the arena ([`RADARLOC_MICRO_ARENA_BYTES`]) and the work buffer
+//! the arena ([`RADARLOC_MICRO_ARENA_BYTES`]; any alignment, 8 bytes lets the
+//! upsample use word-pair loads) and the work buffer
 //! ([`RADARLOC_MICRO_WORK_BYTES`]); the blob, arena and work buffer must
 //! stay valid, and the arena and work buffer untouched, for as long as the
 //! context is used. Re-initialising a context is allowed; there is nothing

@@ -153,7 +153,9 @@ pub struct Interpreter<'g, 'b, 'a> {
 }
 
 impl<'g, 'b, 'a> Interpreter<'g, 'b, 'a> {
-    /// An interpreter over `arena` (at least [`Model::arena_bytes`] bytes).
+    /// An interpreter over `arena` (at least [`Model::arena_bytes`] bytes;
+    /// any alignment, though an [`Arena`](crate::model::Arena), 8-aligned,
+    /// lets the upsample use its word-pair loop on Arm).
     pub fn new(model: Model<'g, 'b>, arena: &'a mut [i8]) -> Result<Self, Error> {
         let needed = model.arena_bytes();
         if arena.len() < needed {

@@ -177,6 +177,26 @@ impl ChannelRequant {
         (self.short && self.left == 0 && self.right >= 1 && fits).then_some(folded as i32)
     }
 
+    /// The short form's terms with the output offset folded into the
+    /// rounding term, for a loop over accumulators that keeps `x` itself:
+    /// `q = (SMMULR(x, M0) + round − [h < 0]·sign) >> right + offset` is
+    /// `(SMMULR(x, M0) + folded.round − [h < 0]·sign) >> right` for
+    /// `x = (base + acc)·2^(left + 1)`. `None` unless the channel is short
+    /// and the folded sum stays within `i32` for every `|h| < 2²⁹`.
+    #[cfg_attr(not(all(feature = "dsp", target_arch = "arm")), allow(dead_code))]
+    pub(super) fn folded_terms(&self, offset: i32) -> Option<FoldedTerms> {
+        let folded = i64::from(self.round) + (i64::from(offset) << self.right);
+        let fits = folded.abs() + SHORT_FORM_LIMIT + 1 < 1 << 31;
+        (self.short && fits).then_some(FoldedTerms {
+            base: self.base,
+            x_shift: u32::from(self.left) + 1,
+            multiplier: self.multiplier,
+            round: folded as i32,
+            right: u32::from(self.right),
+            sign: self.sign_mask != 0,
+        })
+    }
+
     /// Whether [`ChannelRequant::apply`] takes the short form.
     #[inline(always)]
     pub(super) fn is_short(&self) -> bool {
@@ -238,6 +258,24 @@ impl ChannelRequant {
         let e = u32::from(self.right);
         divide_by_pot_masked(high, e, (1u32 << e).wrapping_sub(1))
     }
+}
+
+/// [`ChannelRequant::folded_terms`].
+#[derive(Clone, Copy, Debug)]
+#[cfg_attr(not(all(feature = "dsp", target_arch = "arm")), allow(dead_code))]
+pub(super) struct FoldedTerms {
+    /// The accumulator's base.
+    pub base: i32,
+    /// `x = (base + acc) << x_shift`.
+    pub x_shift: u32,
+    /// M0 (non-negative).
+    pub multiplier: i32,
+    /// `2^(right − 1)` (or 0) plus `offset·2^right`.
+    pub round: i32,
+    /// The right shift.
+    pub right: u32,
+    /// Whether negative `h` subtract one (`right ≥ 1`).
+    pub sign: bool,
 }
 
 /// A layer's output offset and activation range, for requantizing two

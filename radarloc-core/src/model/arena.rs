@@ -14,6 +14,35 @@ use super::graph::Graph;
 /// Alignment of every buffer in the arena, bytes.
 pub const ARENA_ALIGN: usize = 4;
 
+/// Caller-owned arena storage aligned to 8 bytes (a plain `[i8; N]` static
+/// may sit at any address): every buffer then starts word-aligned, which
+/// the upsample's word-pair (`LDRD`/`STRD`) loop needs. Any `&mut [i8]`
+/// works with [`Interpreter`](crate::interpreter::Interpreter); kernels
+/// that need alignment fall back to their byte-wise loops without it.
+///
+/// ```
+/// use radarloc_core::model::{Arena, MICRO_ARENA_BYTES};
+/// static mut ARENA: Arena<MICRO_ARENA_BYTES> = Arena::new();
+/// let mut local = Arena::<64>::new();
+/// assert_eq!(local.0.as_ptr() as usize % 8, 0);
+/// ```
+#[derive(Clone, Copy, Debug)]
+#[repr(C, align(8))]
+pub struct Arena<const N: usize>(pub [i8; N]);
+
+impl<const N: usize> Arena<N> {
+    /// An arena of zeros.
+    pub const fn new() -> Self {
+        Self([0; N])
+    }
+}
+
+impl<const N: usize> Default for Arena<N> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
 /// Where each buffer lives in the arena.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct ArenaPlan<const B: usize> {

@@ -7,6 +7,7 @@ pub mod cost;
 pub mod graph;
 pub mod lower;
 
+pub use arena::Arena;
 pub use config::{
     preset, Attention, DenseNetConfig, Encoder, ModelConfig, ResNetConfig, MICRO, PAPER, PRESETS,
 };
@@ -23,7 +24,7 @@ pub const MICRO_GRAPH: MicroGraph = lower(&MICRO);
 
 /// MICRO's arena plan.
 pub const MICRO_ARENA: arena::ArenaPlan<{ MICRO_SIZE.1 }> = MICRO_GRAPH.plan_arena();
-/// Bytes of MICRO's activation arena (declare `static mut ARENA: [u8; MICRO_ARENA_BYTES]`).
+/// Bytes of MICRO's activation arena (declare `static mut ARENA: Arena<MICRO_ARENA_BYTES>`).
 pub const MICRO_ARENA_BYTES: usize = MICRO_ARENA.size;
 
 /// (ops, buffers) of the PAPER graph.

@@ -21,7 +21,7 @@ use cortex_m_semihosting::{debug, hprintln};
 use radarloc_core::blob::{crc32, Crc32};
 use radarloc_core::filter::{FilterConfig, FixNoise, Odometry, PoseFilter};
 use radarloc_core::interpreter::{Interpreter, Model};
-use radarloc_core::model::{Stage, MICRO_ARENA_BYTES};
+use radarloc_core::model::{Arena, Stage, MICRO_ARENA_BYTES};
 use radarloc_core::polar::{builtin, stream_row_buffer_len, Progress, StreamingConverter};
 use radarloc_core::{LayerOutput, ScanGeometry};
 use radarloc_firmware::timer::{instructions, Timer};
@@ -59,7 +59,7 @@ fn golden_odometry() -> (Odometry, [[f32; 3]; 3]) {
     )
 }
 
-static mut ARENA: [i8; MICRO_ARENA_BYTES] = [0; MICRO_ARENA_BYTES];
+static mut ARENA: Arena<MICRO_ARENA_BYTES> = Arena::new();
 static mut ROWS: [u8; stream_row_buffer_len(&GEOMETRY)] = [0; stream_row_buffer_len(&GEOMETRY)];
 static mut IMAGE: [u8; PIXELS] = [0; PIXELS];
 /// The row as the radar's DMA would leave it: meta, power, zeros past the cut.
@@ -136,7 +136,7 @@ fn main() -> ! {
     // so each is borrowed mutably exactly once.
     let (arena, rows, image, row) = unsafe {
         (
-            &mut *addr_of_mut!(ARENA),
+            &mut (*addr_of_mut!(ARENA)).0,
             &mut *addr_of_mut!(ROWS),
             &mut *addr_of_mut!(IMAGE),
             &mut *addr_of_mut!(ROW),

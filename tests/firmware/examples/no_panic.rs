@@ -18,7 +18,7 @@ use radarloc_core::filter::{FilterConfig, FixNoise, Odometry, PoseFilter};
 
 use cortex_m_rt::entry;
 use radarloc_core::interpreter::{Interpreter, Model};
-use radarloc_core::model::MICRO_ARENA_BYTES;
+use radarloc_core::model::{Arena, MICRO_ARENA_BYTES};
 use radarloc_core::polar::{builtin, stream_row_buffer_len, AzimuthRow, StreamingConverter};
 use radarloc_core::ScanGeometry;
 use radarloc_firmware::BLOB;
@@ -26,7 +26,7 @@ use radarloc_firmware::BLOB;
 const GEOMETRY: ScanGeometry = ScanGeometry::CTS350X;
 const ROW_BYTES: usize = GEOMETRY.row_bytes();
 
-static mut ARENA: [i8; MICRO_ARENA_BYTES] = [0; MICRO_ARENA_BYTES];
+static mut ARENA: Arena<MICRO_ARENA_BYTES> = Arena::new();
 static mut ROWS: [u8; stream_row_buffer_len(&GEOMETRY)] = [0; stream_row_buffer_len(&GEOMETRY)];
 static mut IMAGE: [u8; 64 * 64] = [0; 64 * 64];
 /// Filled by the radar interface's DMA in a real integration.
@@ -66,7 +66,7 @@ fn main() -> ! {
     // buffers, so each is borrowed mutably exactly once.
     let (arena, rows, image) = unsafe {
         (
-            &mut *addr_of_mut!(ARENA),
+            &mut (*addr_of_mut!(ARENA)).0,
             &mut *addr_of_mut!(ROWS),
             &mut *addr_of_mut!(IMAGE),
         )
