@@ -254,7 +254,7 @@ mod asm {
     /// the two output rows (`{p1}`, `{p2}`), through the table `{t}`
     /// indexed by the signed value (it points at entry 128).
     macro_rules! eight {
-        ($second:literal) => {
+        ($second:expr) => {
             concat!(
                 "ldrd {w0}, {w1}, [{pin}], #8\n",
                 four!("{w0}", $second),
@@ -266,7 +266,7 @@ mod asm {
     /// The four values of word `$w` (consumed): 8 bytes of each row, the
     /// second row's by the store `$second` (of `{a}`, `{b}`).
     macro_rules! four {
-        ($w:literal, $second:literal) => {
+        ($w:literal, $second:expr) => {
             concat!(
                 "sxtb {a}, ",
                 $w,
@@ -325,6 +325,29 @@ mod asm {
         let t = table.0.as_ptr().wrapping_add(128);
         let p1 = out.as_mut_ptr();
         let end = input.as_ptr().wrapping_add(n);
+        // One row a pass for the fixed widths: the second row's stores
+        // reach it from the first's pointer (`2·iw − 8` past it once
+        // advanced), and the pointer skips that row after each pass.
+        macro_rules! fixed_width {
+            ($second:literal, $skip:literal, $($eight:ident),+) => {
+                asm!(
+                    "2:",
+                    $($eight!(concat!("strd {a}, {b}, [{p1}, ", $second, "]")),)+
+                    concat!("add {p1}, {p1}, ", $skip),
+                    "cmp {pin}, {end}",
+                    "bne 2b",
+                    pin = inout(reg) input.as_ptr() => _,
+                    end = in(reg) end,
+                    t = in(reg) t,
+                    p1 = inout(reg) p1 => _,
+                    w0 = out(reg) _,
+                    w1 = out(reg) _,
+                    a = out(reg) _,
+                    b = out(reg) _,
+                    options(nostack)
+                )
+            };
+        }
         // SAFETY: reads `n` bytes of `input` (8 a step, word-aligned:
         // LDRD) and table entries at `t + v` for signed bytes `v`, i.e.
         // entries 0..256; writes, for each input row `r` (of `n / iw`),
@@ -336,44 +359,8 @@ mod asm {
         // from CMP only; no stack.
         unsafe {
             match iw {
-                // One row a pass; the second row's stores reach it from
-                // the first's pointer (`2·iw − 8` past it once advanced).
-                16 => asm!(
-                    "2:",
-                    eight!("strd {a}, {b}, [{p1}, #24]"),
-                    eight!("strd {a}, {b}, [{p1}, #24]"),
-                    "add {p1}, {p1}, #32",
-                    "cmp {pin}, {end}",
-                    "bne 2b",
-                    pin = inout(reg) input.as_ptr() => _,
-                    end = in(reg) end,
-                    t = in(reg) t,
-                    p1 = inout(reg) p1 => _,
-                    w0 = out(reg) _,
-                    w1 = out(reg) _,
-                    a = out(reg) _,
-                    b = out(reg) _,
-                    options(nostack)
-                ),
-                32 => asm!(
-                    "2:",
-                    eight!("strd {a}, {b}, [{p1}, #56]"),
-                    eight!("strd {a}, {b}, [{p1}, #56]"),
-                    eight!("strd {a}, {b}, [{p1}, #56]"),
-                    eight!("strd {a}, {b}, [{p1}, #56]"),
-                    "add {p1}, {p1}, #64",
-                    "cmp {pin}, {end}",
-                    "bne 2b",
-                    pin = inout(reg) input.as_ptr() => _,
-                    end = in(reg) end,
-                    t = in(reg) t,
-                    p1 = inout(reg) p1 => _,
-                    w0 = out(reg) _,
-                    w1 = out(reg) _,
-                    a = out(reg) _,
-                    b = out(reg) _,
-                    options(nostack)
-                ),
+                16 => fixed_width!("#24", "#32", eight, eight),
+                32 => fixed_width!("#56", "#64", eight, eight, eight, eight),
                 _ => asm!(
                     "2:",
                     "add {re}, {pin}, {iw}",

@@ -24,6 +24,7 @@ use radarloc_core::interpreter::{Interpreter, Model};
 use radarloc_core::model::{Arena, Stage, MICRO_ARENA_BYTES};
 use radarloc_core::polar::{builtin, stream_row_buffer_len, Progress, StreamingConverter};
 use radarloc_core::{LayerOutput, ScanGeometry};
+use radarloc_firmware::fail;
 use radarloc_firmware::timer::{instructions, Timer};
 use radarloc_firmware::vectors::{Golden, Scans, ROW_META};
 use radarloc_firmware::{stack, BLOB, GOLDEN, SCANS};
@@ -67,15 +68,7 @@ static mut ROW: [u8; ROW_BYTES] = [0; ROW_BYTES];
 
 #[panic_handler]
 fn panic(info: &core::panic::PanicInfo<'_>) -> ! {
-    hprintln!("FAIL panic: {}", info);
-    debug::exit(debug::EXIT_FAILURE);
-    radarloc_firmware::halt()
-}
-
-fn fail(what: core::fmt::Arguments<'_>) -> ! {
-    hprintln!("FAIL {}", what);
-    debug::exit(debug::EXIT_FAILURE);
-    radarloc_firmware::halt()
+    fail(format_args!("panic: {info}"))
 }
 
 /// CRC-32 of one op's output: int8 bytes, or the f32s little-endian.

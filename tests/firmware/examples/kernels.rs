@@ -15,18 +15,11 @@ use radarloc_core::kernels::{
     multiply_by_quantized_multiplier, upsample2x_s8, Dims, OffsetParams, PerTensorQuant,
 };
 use radarloc_core::model::Arena;
+use radarloc_firmware::fail;
 
 #[panic_handler]
 fn panic(info: &core::panic::PanicInfo<'_>) -> ! {
-    hprintln!("FAIL panic: {}", info);
-    debug::exit(debug::EXIT_FAILURE);
-    radarloc_firmware::halt()
-}
-
-fn fail(what: core::fmt::Arguments<'_>) -> ! {
-    hprintln!("FAIL {}", what);
-    debug::exit(debug::EXIT_FAILURE);
-    radarloc_firmware::halt()
+    fail(format_args!("panic: {info}"))
 }
 
 /// Numerical Recipes' LCG: the same parameter sets on every board.

@@ -18,6 +18,14 @@ pub static SCANS: &[u8] = include_bytes!("../../../fixtures/golden/scans.bin");
 /// `fixtures/golden/golden.bin`.
 pub static GOLDEN: &[u8] = include_bytes!("../../../fixtures/golden/golden.bin");
 
+/// Prints `FAIL <what>` on the host's console, ends QEMU with a failure
+/// status and stops.
+pub fn fail(what: core::fmt::Arguments<'_>) -> ! {
+    cortex_m_semihosting::hprintln!("FAIL {}", what);
+    cortex_m_semihosting::debug::exit(cortex_m_semihosting::debug::EXIT_FAILURE);
+    halt()
+}
+
 /// Stops the core (waits for an interrupt that never comes).
 pub fn halt() -> ! {
     loop {
