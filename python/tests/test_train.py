@@ -7,7 +7,9 @@
 - a two-process `torchrun` (gloo) run trains and exports;
 - quantization-aware training: BatchNorm folding and the stem's broadcast
   as `pack` does them, every int8 activation on its group's grid, a QAT
-  run resumes bit for bit and exports weights `pack` takes.
+  run resumes bit for bit and exports weights `pack` takes;
+- weight averaging: the mean of exported checkpoints, metadata kept,
+  mismatched inputs refused.
 
 Needs the `radarloc` binary: `$RADARLOC`, else `target/release/radarloc`.
 Run: `python -m unittest discover -s python/tests -v`.
@@ -31,6 +33,7 @@ sys.path.insert(0, str(ROOT / "python"))
 
 from radarloc_train.graph import RadarLocNet, load_graph  # noqa: E402
 from radarloc_train import qat  # noqa: E402
+from radarloc_train.average import average  # noqa: E402
 from radarloc_train.train import Batches, TrainConfig, calibrate_ranges, export_weights, run  # noqa: E402
 from radarloc_train.data import load_sequence, normalization  # noqa: E402
 
@@ -257,6 +260,28 @@ class DataParallel(unittest.TestCase):
             self.assertIn("epoch   2/2", r.stdout)
             w = load_file(str(out / "weights.safetensors"))
             self.assertTrue(all(torch.isfinite(v).all() for v in w.values()))
+
+
+class WeightAveraging(unittest.TestCase):
+    def test_mean_of_checkpoints(self):
+        from safetensors.numpy import save_file
+
+        with tempfile.TemporaryDirectory() as t:
+            a, b, c = (str(Path(t) / f"{n}.safetensors") for n in "abc")
+            meta = {"config": "MICRO"}
+            save_file({"w": np.array([1.0, 2.0], np.float32), "v": np.array([4.0], np.float32)}, a, metadata=meta)
+            save_file({"w": np.array([3.0, 6.0], np.float32), "v": np.array([0.0], np.float32)}, b, metadata=meta)
+            tensors, m = average([a, b])
+            self.assertEqual(m, meta)
+            np.testing.assert_array_equal(tensors["w"], np.array([2.0, 4.0], np.float32))
+            np.testing.assert_array_equal(tensors["v"], np.array([2.0], np.float32))
+            self.assertEqual(tensors["w"].dtype, np.float32)
+            save_file({"w": np.array([1.0, 2.0], np.float32), "v": np.array([4.0], np.float32)}, c, metadata={"config": "MICRO-UNET"})
+            with self.assertRaises(ValueError):
+                average([a, c])
+            save_file({"w": np.array([1.0, 2.0, 3.0], np.float32), "v": np.array([4.0], np.float32)}, c, metadata=meta)
+            with self.assertRaises(ValueError):
+                average([a, c])
 
 
 if __name__ == "__main__":
