@@ -7,6 +7,9 @@
 #
 #   bash scripts/ablation-torch.sh DATASET INPUTS OUT [EPOCHS [SEED]]
 #
+# VARIANTS="no-gc resnet" (environment) runs only those, e.g. for a second
+# seed into another OUT.
+#
 # DATASET and INPUTS as for scripts/train-torch.sh (the 20 training
 # traversals' inputs in INPUTS). The schedule is fixed before any run and
 # the same for every variant: EPOCHS (default 6) of 1 500 steps, lr 1e-3
@@ -28,7 +31,7 @@ seed=${5:-1}
 TRAIN="2019-01-10-13-30-44 2019-01-11-13-46-45 2019-01-12-14-02-46 2019-01-13-14-18-47 2019-01-14-14-34-48 2019-01-21-16-26-55 2019-01-22-16-42-56 2019-01-23-16-58-57 2019-01-24-08-14-58 2019-01-25-08-30-59 2019-01-26-08-47-00 2019-01-27-09-03-01 2019-01-28-09-19-02 2019-01-29-09-35-03 2019-01-30-09-51-04 2019-01-31-10-07-05 2019-02-01-10-23-06 2019-02-02-10-39-07 2019-02-03-10-55-08 2019-02-04-11-11-09"
 VAL=2019-01-20-16-10-54
 test_seqs=(2019-01-15-14-50-49 2019-01-16-15-06-50 2019-01-17-15-22-51 2019-01-18-15-38-52 2019-01-19-15-54-53)
-variants=(full no-gc unet noatt resnet)
+read -r -a variants <<< "${VARIANTS:-full no-gc unet noatt resnet}"
 declare -A preset=([full]=MICRO [no-gc]=MICRO [unet]=MICRO-UNET [noatt]=MICRO-NOATT [resnet]=MICRO-RESNET)
 declare -A label=(
   [full]="full: UNet++ attention, DenseNet, L_total (GC)"
