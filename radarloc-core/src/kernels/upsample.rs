@@ -9,6 +9,8 @@ use crate::error::Error;
 
 /// The requantized value of every input byte, doubled: entry `v + 128`
 /// is `y·0x0101` for `y = clamp(MBQM(v + input_offset) + output_offset)`.
+/// Word-aligned: the assembly builder stores two entries a word.
+#[repr(C, align(4))]
 struct DoubledTable([u16; 256]);
 
 impl DoubledTable {
@@ -215,9 +217,10 @@ mod asm {
             return;
         }
         let p = out.as_mut_ptr();
-        // SAFETY: writes `out.len() ≥ 1` words from `p` (STR, word-aligned:
-        // `[u16; 2]` is 2-aligned, STR allows unaligned on Armv7E-M and
-        // Armv8-M Mainline), the do-while ending exactly at `end`.
+        // SAFETY: writes `out.len() ≥ 1` words from `p` (STR; the pairs are
+        // word-aligned in `DoubledTable`, and STR would allow a halfword-
+        // aligned pair anyway on Armv7E-M and Armv8-M Mainline), the
+        // do-while ending exactly at `end`.
         // Registers only besides those stores; flags from CMP.
         unsafe {
             asm!(
