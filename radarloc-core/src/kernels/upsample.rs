@@ -14,6 +14,11 @@ use crate::error::Error;
 struct DoubledTable([u16; 256]);
 
 impl DoubledTable {
+    /// The entry for result `y`: `y` in both bytes.
+    fn entry(y: i8) -> u16 {
+        u16::from(y as u8) * 0x0101
+    }
+
     /// Fills the table in place (512 bytes: returned by value they would
     /// be copied once more).
     fn fill(&mut self, params: OffsetParams, quant: PerTensorQuant) {
@@ -22,7 +27,7 @@ impl DoubledTable {
             return;
         }
         let table = &mut self.0;
-        let twice = |y: i8| u16::from(y as u8) * 0x0101;
+        let twice = Self::entry;
         let q = ChannelRequant::new(params.input_offset, quant.pair(), 128);
         if q.is_short() {
             // Two entries a step in the short form (|x + offset| is small).
@@ -200,7 +205,7 @@ mod asm {
             let v = 2 * (k / 2) as i32 - 128;
             let range = OutputRange::new(params.output_offset, -128, 127);
             let [a, b] = q.pair_as::<true>(v, v + 1, &range);
-            *first = [u16::from(a as u8) * 0x0101, u16::from(b as u8) * 0x0101];
+            *first = [DoubledTable::entry(a), DoubledTable::entry(b)];
             rest
         } else {
             above
