@@ -6,7 +6,7 @@
 # than one 2-thread process, and one leaves a core for other work).
 # Resumable: run it again after a stop.
 #
-#   bash scripts/train-torch.sh DATASET INPUTS OUT [ARM ...]     (default: gp; also total, gp16, gp16x, gp16x-ft, total-ft, qat, qat-low, qat-r2, gp16x-long)
+#   bash scripts/train-torch.sh DATASET INPUTS OUT [ARM ...]     (default: gp; also total, gp16, gp16x, gp16x-ft, total-ft, qat, qat-low, qat-r2, qat-r3, qat-r3-b32, gp16x-long)
 #
 # DATASET is `radarloc simulate --out DATASET --validation 1 --extra-train 5`
 # (the default 5 + 5 traversals, one validation traversal, five more
@@ -71,10 +71,22 @@ for arm in "${arms[@]}"; do
     qat-r2) extra=(--samples-per-batch 16 --scans-per-sample 1 --train $TRAIN $EXTRA --epochs 16
                    --lr 2e-4 --lr-min 1e-6 --warmup-steps 300 --qat --beta0 -3.355 --gamma0 -4.640
                    --init "$out/qat/epoch-012.safetensors") ;;
+    # A third quantization-aware cycle, a warm restart of qat-r2's epoch 13
+    # (the model shipped at a4942f0: `cp fixtures/models/micro.safetensors
+    # $out/qat-r2/epoch-013.safetensors` where qat-r2 did not run), the
+    # loss weights where that epoch ended: qat-r2's recipe again (qat-r3),
+    # and with batches of 32 scans at the same images per epoch (qat-r3-b32:
+    # whether gradient noise holds the training error up). Both write the
+    # QAT ranges beside every epoch's weights (`pack --ranges`).
+    qat-r3|qat-r3-b32)
+      batch=(--samples-per-batch 16); [ "$arm" = qat-r3-b32 ] && batch=(--samples-per-batch 32 --steps-per-epoch 750)
+      extra=("${batch[@]}" --scans-per-sample 1 --train $TRAIN $EXTRA --epochs 16
+             --lr 2e-4 --lr-min 1e-6 --warmup-steps 300 --qat --beta0 -3.405 --gamma0 -4.588
+             --init "$out/qat-r2/epoch-013.safetensors") ;;
     # gp16x with twice the schedule (60 epochs, one cosine cycle): whether
     # the float model's error (the median target's limit) falls with steps.
     gp16x-long) extra=(--samples-per-batch 16 --scans-per-sample 1 --train $TRAIN $EXTRA --epochs 60) ;;
-    *) echo "unknown arm $arm (gp, total, gp16, gp16x, gp16x-ft, total-ft, qat, qat-low, qat-r2, gp16x-long)"; exit 2 ;;
+    *) echo "unknown arm $arm (gp, total, gp16, gp16x, gp16x-ft, total-ft, qat, qat-low, qat-r2, qat-r3, qat-r3-b32, gp16x-long)"; exit 2 ;;
   esac
   python3 -m radarloc_train.train "${common[@]}" "${extra[@]}" --out "$out/$arm" > "$out/$arm.log" 2>&1 &
 done

@@ -18,8 +18,11 @@ What is simulated, as `pack` will quantize it:
   (1/256, −128); the head outputs stay float (int32 dequantized).
 
 Gradients pass straight through the rounding (zero outside the clamp), as
-`torch.fake_quantize_*` define them. `pack` still calibrates its own ranges
-on real scans; this module only makes the weights robust to them.
+`torch.fake_quantize_*` define them. The trainer writes the tracked ranges
+beside every exported weights file (`*.ranges.json`, `QuantSim.ranges`):
+`pack --ranges` quantizes with exactly them, so the int8 network is the one
+that was trained (the TFLite converter's QAT flow); without it `pack`
+calibrates its own ranges on real scans, as for any float model.
 """
 
 from __future__ import annotations
@@ -110,6 +113,22 @@ class QuantSim(nn.Module):
         else:
             return y
         return torch.fake_quantize_per_tensor_affine(y.float(), scale, zp, -128, 127).to(y.dtype)
+
+    def ranges(self, desc: dict) -> dict:
+        """The tracked range of every calibrated group, as `pack --ranges`
+        reads it (`radarloc-host/src/tools/trained_ranges.rs`)."""
+        return {
+            "format": "radarloc-trained-ranges",
+            "version": 1,
+            "preset": desc["name"],
+            "fingerprint": desc["fingerprint"],
+            "percentile": 100.0 - 200.0 * self.tail,
+            "groups": [
+                {"group": g, "lo": float(self.lo[g]), "hi": float(self.hi[g])}
+                for g in self.calibrated
+                if bool(self.seen[g])
+            ],
+        }
 
     @torch.no_grad()
     def end(self, training: bool) -> None:

@@ -183,13 +183,19 @@ def calibrate_ranges(net: RadarLocNet, batches: Batches, n: int) -> None:
 
 
 def export_weights(net: RadarLocNet, mean, std, path: Path, preset: str) -> None:
-    """The documented tensors plus the normalization, metadata `config`."""
+    """The documented tensors plus the normalization, metadata `config`;
+    under QAT also the tracked ranges beside them (`*.ranges.json`)."""
     st = net.documented_state()
     st[net.desc["translation_mean"]] = torch.from_numpy(np.asarray(mean, np.float32))
     st[net.desc["translation_std"]] = torch.from_numpy(np.asarray(std, np.float32))
     tmp = path.with_suffix(".tmp")
     save_file(st, str(tmp), metadata={"config": preset})
     os.replace(tmp, path)
+    if net.qsim is not None:
+        ranges = path.with_suffix(".ranges.json")
+        tmp = ranges.with_suffix(".tmp")
+        tmp.write_text(json.dumps(net.qsim.ranges(net.desc), indent=1))
+        os.replace(tmp, ranges)
 
 
 def save_checkpoint(out: Path, obj: Objective, opt, state: State, batches: Batches, cfg: TrainConfig) -> None:

@@ -7,7 +7,8 @@
 - a two-process `torchrun` (gloo) run trains and exports;
 - quantization-aware training: BatchNorm folding and the stem's broadcast
   as `pack` does them, every int8 activation on its group's grid, a QAT
-  run resumes bit for bit and exports weights `pack` takes;
+  run resumes bit for bit and exports weights `pack` takes, with its
+  trained ranges (`pack --ranges`) or calibrated;
 - weight averaging: the mean of exported checkpoints, metadata kept,
   mismatched inputs refused.
 
@@ -17,6 +18,7 @@ Run: `python -m unittest discover -s python/tests -v`.
 
 from __future__ import annotations
 
+import json
 import os
 import subprocess
 import sys
@@ -172,6 +174,26 @@ class Training(unittest.TestCase):
                     blob = Path(t) / "m.rlm"
                     radarloc("pack", "--weights", str(whole / "weights.safetensors"), "--calibrate", str(ROOT / "fixtures" / "sim" / SEQS[0]), "--out", str(blob))
                     self.assertGreater(blob.stat().st_size, 100_000)
+                    # The trained ranges beside every export, resumed alike,
+                    # and `pack --ranges` quantizes with them.
+                    ranges = whole / "weights.ranges.json"
+                    self.assertEqual(ranges.read_text(), (split / "weights.ranges.json").read_text())
+                    self.assertTrue((whole / "epoch-001.ranges.json").exists())
+                    doc = json.loads(ranges.read_text())
+                    self.assertGreater(len(doc["groups"]), 20)
+                    self.assertTrue(all(g["lo"] <= 0.0 <= g["hi"] or g["lo"] <= g["hi"] for g in doc["groups"]))
+                    trained = Path(t) / "trained.rlm"
+                    radarloc("pack", "--weights", str(whole / "weights.safetensors"), "--ranges", str(ranges), "--out", str(trained))
+                    self.assertEqual(trained.stat().st_size, blob.stat().st_size)
+                    self.assertNotEqual(trained.read_bytes(), blob.read_bytes())
+                    # A group missing: refused, nothing written.
+                    doc["groups"].pop()
+                    bad = Path(t) / "bad.ranges.json"
+                    bad.write_text(json.dumps(doc))
+                    r = subprocess.run([RADARLOC, "pack", "--weights", str(whole / "weights.safetensors"), "--ranges", str(bad), "--out", str(Path(t) / "bad.rlm")], capture_output=True, text=True)
+                    self.assertNotEqual(r.returncode, 0)
+                    self.assertIn("no range for quantization group", r.stderr)
+                    self.assertFalse((Path(t) / "bad.rlm").exists())
 
 
 class QuantizationAware(unittest.TestCase):

@@ -40,6 +40,9 @@ pub enum ModelError {
         /// What is wrong.
         message: String,
     },
+    /// Trained activation ranges that do not fit the network.
+    #[error("trained ranges: {0}")]
+    Ranges(#[from] crate::tools::trained_ranges::RangesError),
     /// I/O.
     #[error("{path}: {source}")]
     Io {

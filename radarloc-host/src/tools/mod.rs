@@ -2,6 +2,8 @@
 //!
 //! - [`equalize`]: per-channel range equalization across concatenations (before PTQ).
 //! - [`ptq`]: calibration and post-training quantization to a [`ptq::QuantModel`].
+//! - [`trained_ranges`]: the activation ranges of quantization-aware
+//!   training, used instead of calibration (`pack --ranges`).
 //! - [`blob`]: the `.rlm` writer and reader.
 //! - [`inspect`]: the per-layer cost table.
 //! - [`quant_error`]: where int8 loses accuracy, layer by layer.
@@ -16,3 +18,4 @@ pub mod graph_desc;
 pub mod inspect;
 pub mod ptq;
 pub mod quant_error;
+pub mod trained_ranges;

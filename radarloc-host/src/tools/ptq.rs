@@ -460,3 +460,22 @@ pub fn pack(
         equalization,
     })
 }
+
+/// Quantizes `model` with the activation ranges quantization-aware
+/// training learned for it (no calibration, no equalization: the weights
+/// were trained for exactly these ranges): `radarloc pack --ranges`.
+pub fn pack_trained(
+    model: &FloatModel,
+    trained: &crate::tools::trained_ranges::TrainedRanges,
+    scan: ScanGeometry,
+) -> Result<Packed, ModelError> {
+    let float = FloatModel::new(*model.config(), model.weights().clone())?;
+    let ranges = trained.group_ranges(float.config(), float.graph())?;
+    let quant = quantize(&float, &ranges, scan)?;
+    Ok(Packed {
+        float,
+        ranges,
+        quant,
+        equalization: Default::default(),
+    })
+}

@@ -10,7 +10,8 @@ use radarloc_host::reference::float::FloatModel;
 use radarloc_host::reference::int::IntModel;
 use radarloc_host::tools::blob::{read_blob, write_blob};
 use radarloc_host::tools::inspect::{inspect, render};
-use radarloc_host::tools::ptq::{calibration_report, pack};
+use radarloc_host::tools::ptq::{calibration_report, pack, pack_trained, Packed};
+use radarloc_host::tools::trained_ranges::TrainedRanges;
 use radarloc_host::weights::names::{is_resnet, layer_name};
 use radarloc_host::weights::Weights;
 
@@ -115,8 +116,14 @@ pub struct Pack {
     #[arg(long)]
     preset: Option<String>,
     /// Calibration scans: PNG files or sequence folders.
-    #[arg(long, required = true, num_args = 1..)]
+    #[arg(long, required_unless_present = "ranges", num_args = 1..)]
     calibrate: Vec<PathBuf>,
+    /// Quantize with the activation ranges quantization-aware training
+    /// learned (the trainer's `*.ranges.json` beside the weights) instead
+    /// of calibrating: the int8 network is the one that was trained. No
+    /// range equalization.
+    #[arg(long, conflicts_with_all = ["calibrate", "no_equalize", "equalized_weights"])]
+    ranges: Option<PathBuf>,
     /// Two-sided percentile of the activation ranges (100 = min/max).
     #[arg(long, default_value_t = 100.0)]
     percentile: f64,
@@ -145,24 +152,22 @@ impl Pack {
     pub fn run(self) -> AnyResult<()> {
         let model = float_model(&self.weights, self.preset.as_deref())?;
         let cfg = *model.config();
-        let paths = scan_paths(&self.calibrate)?;
-        let bar = progress(paths.len());
-        let mut images = Vec::with_capacity(paths.len());
-        for path in &paths {
-            images.push(model_input(&cfg, &RadarScan::read_png(path, RADAR)?)?);
-            bar.inc(1);
-        }
-        bar.finish_and_clear();
-        eprintln!(
-            "calibrating {} on {} images (percentile {})",
-            cfg.name,
-            images.len(),
-            self.percentile
-        );
-        let packed = pack(&model, &images, self.percentile, !self.no_equalize, RADAR)?;
-        for (group, n, k) in &packed.equalization.groups {
-            eprintln!("equalized group {group}: {n} channels stretched, geometric mean ×{k:.2}");
-        }
+        let packed = match &self.ranges {
+            Some(path) => {
+                let text = std::fs::read_to_string(path).map_err(at(path))?;
+                let trained =
+                    TrainedRanges::parse(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+                eprintln!(
+                    "quantizing {} with the ranges trained in {} (percentile {})",
+                    cfg.name,
+                    path.display(),
+                    trained.percentile
+                );
+                pack_trained(&model, &trained, RADAR)
+                    .map_err(|e| format!("{}: {e}", path.display()))?
+            }
+            None => self.calibrated(&model)?,
+        };
         let mut quant = packed.quant;
         if !self.fix_noise_data.is_empty() {
             let noise = calibrate_fix_noise(&write_blob(&quant)?, &self.fix_noise_data)?;
@@ -192,6 +197,32 @@ impl Pack {
             cfg.fingerprint()
         )?;
         Ok(())
+    }
+}
+
+impl Pack {
+    /// Calibrates on `--calibrate` (equalized unless `--no-equalize`).
+    fn calibrated(&self, model: &FloatModel) -> AnyResult<Packed> {
+        let cfg = *model.config();
+        let paths = scan_paths(&self.calibrate)?;
+        let bar = progress(paths.len());
+        let mut images = Vec::with_capacity(paths.len());
+        for path in &paths {
+            images.push(model_input(&cfg, &RadarScan::read_png(path, RADAR)?)?);
+            bar.inc(1);
+        }
+        bar.finish_and_clear();
+        eprintln!(
+            "calibrating {} on {} images (percentile {})",
+            cfg.name,
+            images.len(),
+            self.percentile
+        );
+        let packed = pack(model, &images, self.percentile, !self.no_equalize, RADAR)?;
+        for (group, n, k) in &packed.equalization.groups {
+            eprintln!("equalized group {group}: {n} channels stretched, geometric mean ×{k:.2}");
+        }
+        Ok(packed)
     }
 }
 
