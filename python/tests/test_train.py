@@ -8,7 +8,8 @@
 - quantization-aware training: BatchNorm folding and the stem's broadcast
   as `pack` does them, every int8 activation on its group's grid, a QAT
   run resumes bit for bit and exports weights `pack` takes, with its
-  trained ranges (`pack --ranges`) or calibrated;
+  trained ranges (`pack --ranges`) or calibrated, and `evaluate` on the
+  exports reproduces the trainer's validation (QAT forward and float);
 - weight averaging: the mean of exported checkpoints, metadata kept,
   mismatched inputs refused.
 
@@ -36,6 +37,7 @@ sys.path.insert(0, str(ROOT / "python"))
 from radarloc_train.graph import RadarLocNet, load_graph  # noqa: E402
 from radarloc_train import qat  # noqa: E402
 from radarloc_train.average import average  # noqa: E402
+from radarloc_train import evaluate  # noqa: E402
 from radarloc_train.train import Batches, TrainConfig, calibrate_ranges, export_weights, run  # noqa: E402
 from radarloc_train.data import load_sequence, normalization  # noqa: E402
 
@@ -186,6 +188,15 @@ class Training(unittest.TestCase):
                     radarloc("pack", "--weights", str(whole / "weights.safetensors"), "--ranges", str(ranges), "--out", str(trained))
                     self.assertEqual(trained.stat().st_size, blob.stat().st_size)
                     self.assertNotEqual(trained.read_bytes(), blob.read_bytes())
+                    # The trained network evaluated from its exports (weights
+                    # and ranges) is the one the trainer validated.
+                    args = ["--graph", str(Fixture.get() / "MICRO.json"), "--weights", str(whole / "weights.safetensors"),
+                            "--inputs", str(Fixture.get() / "inputs"), "--seqs", SEQS[1]]
+                    for flag, key in ((["--ranges", str(ranges)], "val"), ([], "val_float")):
+                        got = evaluate.main(args + flag)["all"]
+                        want = json.loads((whole / "history.json").read_text())[-1][key]
+                        for k in ("mean_m", "median_m", "mean_deg", "median_deg"):
+                            self.assertAlmostEqual(got[k], want[k], delta=1e-6 * (1 + abs(want[k])), msg=f"{key} {k}")
                     # A group missing: refused, nothing written.
                     doc["groups"].pop()
                     bad = Path(t) / "bad.ranges.json"

@@ -1,0 +1,117 @@
+"""Localization errors of exported weights on exported inputs, in fp32 —
+as trained: with `--ranges` (the `*.ranges.json` a quantization-aware run
+wrote beside the weights) the forward pass simulates the int8 network of
+`pack --ranges` (`qat.QuantSim`), without it the plain float network.
+
+This is the "float" column of a quantization-aware model: what the trained
+network computes before conversion, to set beside the converted blob run
+through the core (`radarloc eval --model`):
+
+    python -m radarloc_train.evaluate --graph micro.json --weights W.safetensors \\
+        --ranges W.ranges.json --inputs out/inputs --seqs SEQ ... --every 5
+
+Prints one row per sequence and `all` (mean and median translation and
+rotation error), and with `--json` writes them.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import numpy as np
+import torch
+from safetensors.torch import load_file
+
+from .data import load_sequence, pose_errors
+from .graph import RadarLocNet, load_graph
+from .qat import QuantSim
+
+
+def load_ranges(qs: QuantSim, desc: dict, path: Path) -> None:
+    """Sets `qs`'s ranges from a trainer's ranges file (every calibrated
+    group, for this graph)."""
+    doc = json.loads(path.read_text())
+    if doc.get("format") != "radarloc-trained-ranges" or doc.get("version") != 1:
+        raise SystemExit(f"{path}: not a trained-ranges file (format/version)")
+    if doc["preset"] != desc["name"] or doc["fingerprint"] != desc["fingerprint"]:
+        raise SystemExit(f"{path}: ranges of {doc['preset']} ({doc['fingerprint']}), the graph is {desc['name']} ({desc['fingerprint']})")
+    given = {int(g["group"]): (float(g["lo"]), float(g["hi"])) for g in doc["groups"]}
+    if sorted(given) != qs.calibrated:
+        missing = sorted(set(qs.calibrated) - set(given))
+        extra = sorted(set(given) - set(qs.calibrated))
+        raise SystemExit(f"{path}: groups missing {missing}, not calibrated {extra}")
+    for g, (lo, hi) in given.items():
+        qs.lo[g], qs.hi[g] = lo, hi
+        qs.seen[g] = True
+
+
+@torch.no_grad()
+def errors(net: RadarLocNet, images: np.ndarray, mean: np.ndarray, std: np.ndarray, batch: int = 256):
+    """Positions (m) and log q of `images` (u8 [N, W, W])."""
+    ps, qs = [], []
+    for k in range(0, len(images), batch):
+        x = torch.from_numpy(images[k : k + batch]).unsqueeze(1).float().div_(255.0)
+        p, q = net(x.contiguous(memory_format=torch.channels_last))
+        ps.append(p.double().numpy())
+        qs.append(q.double().numpy())
+    return np.concatenate(ps) * std + mean, np.concatenate(qs)
+
+
+def summary(t: np.ndarray, r: np.ndarray) -> dict:
+    return {
+        "scans": int(len(t)),
+        "mean_m": float(t.mean()),
+        "median_m": float(np.median(t)),
+        "mean_deg": float(r.mean()),
+        "median_deg": float(np.median(r)),
+    }
+
+
+def main(argv: list[str] | None = None) -> dict:
+    ap = argparse.ArgumentParser(prog="python -m radarloc_train.evaluate", description=__doc__.split("\n\n")[0])
+    ap.add_argument("--graph", required=True, help="`radarloc inspect --preset P --graph` output")
+    ap.add_argument("--weights", required=True, help="exported weights (safetensors)")
+    ap.add_argument("--ranges", help="the run's trained ranges: simulate pack --ranges' int8")
+    ap.add_argument("--inputs", required=True, help="`radarloc export-inputs` folder")
+    ap.add_argument("--seqs", nargs="+", required=True)
+    ap.add_argument("--every", type=int, default=1, help="every n-th scan (as `radarloc eval --every`)")
+    ap.add_argument("--json", help="also write the rows here")
+    ap.add_argument("--threads", type=int, default=0)
+    a = ap.parse_args(argv)
+    if a.threads > 0:
+        torch.set_num_threads(a.threads)
+    desc = load_graph(a.graph)
+    net = RadarLocNet(desc).to(memory_format=torch.channels_last)
+    st = load_file(a.weights)
+    net.load_documented_state(st)
+    mean = st[desc["translation_mean"]].double().numpy()
+    std = st[desc["translation_std"]].double().numpy()
+    if a.ranges:
+        qs = QuantSim(desc)
+        net.enable_qat(qs)
+        load_ranges(qs, desc, Path(a.ranges))
+    net.eval()
+    rows, ts, rs = {}, [], []
+    kind = "QAT forward (trained ranges)" if a.ranges else "float"
+    print(f"| sequence | scans | {kind} mean | median |")
+    print("| --- | --- | --- | --- |")
+    for name in a.seqs:
+        seq = load_sequence(a.inputs, name)
+        idx = np.arange(0, len(seq), a.every)
+        p, q = errors(net, seq.images[idx], mean, std)
+        t, r = pose_errors(p, q, seq.position[idx], seq.log_q[idx])
+        ts.append(t)
+        rs.append(r)
+        rows[name] = summary(t, r)
+    rows["all"] = summary(np.concatenate(ts), np.concatenate(rs))
+    for name, s in rows.items():
+        print(f"| {name} | {s['scans']} | {s['mean_m']:.2f} m, {s['mean_deg']:.2f}° | {s['median_m']:.2f} m, {s['median_deg']:.2f}° |")
+    if a.json:
+        Path(a.json).write_text(json.dumps(rows, indent=1))
+    return rows
+
+
+if __name__ == "__main__":
+    main()
