@@ -17,7 +17,10 @@
 # of three of them), percentile and range equalization (on, or off for
 # weights trained quantization-aware, which saw the plain ranges) are
 # chosen on the validation traversal (never a test one): those whose int8
-# mean translation error there is lowest.
+# mean translation error there is lowest. Weights from a quantization-aware
+# run come with the ranges they trained (WEIGHTS minus .safetensors plus
+# .ranges.json); those are a candidate too (`pack --ranges`), shipped as
+# fixtures/models/micro.ranges.json when chosen.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 weights=$1
@@ -72,14 +75,33 @@ for c in "${calib_sets[@]}"; do
     done
   done
 done
-echo "chosen: calibration on $(label "$best_set"), percentile $best, equalization $best_eq"
-eq_flag=(); [ "$best_eq" = off ] && eq_flag=(--no-equalize)
+ranges=${weights%.safetensors}.ranges.json
+trained=""
+if [ -f "$ranges" ]; then
+  $R pack --weights "$weights" --ranges "$ranges" --out "$tmp/micro.rlm" >/dev/null
+  err=$($R eval --model "$tmp/micro.rlm" --data "$data" --seqs "$val_seq" --every 5 \
+        | awk -F'|' '$2 ~ /^ all / { split($6, a, " "); print a[1] }')
+  echo "the ranges quantization-aware training learned ($ranges): int8 mean translation error on the validation traversal $err m"
+  if awk -v a="$err" -v b="$best_err" 'BEGIN { exit !(a <= b) }'; then trained=yes; fi
+fi
 
 cp "$weights" fixtures/models/micro.safetensors
-# shellcheck disable=SC2086
-$R pack --weights fixtures/models/micro.safetensors --calibrate $best_set \
-  --percentile "$best" "${eq_flag[@]}" --fix-noise-data "$data/$val_seq" \
-  --equalized-weights "$tmp/equalized.safetensors" --out fixtures/models/micro.rlm
+rm -f fixtures/models/micro.ranges.json
+if [ -n "$trained" ]; then
+  choice="the ranges quantization-aware training learned (fixtures/models/micro.ranges.json)"
+  cp "$ranges" fixtures/models/micro.ranges.json
+  $R pack --weights fixtures/models/micro.safetensors --ranges fixtures/models/micro.ranges.json \
+    --fix-noise-data "$data/$val_seq" --out fixtures/models/micro.rlm
+  cp fixtures/models/micro.safetensors "$tmp/equalized.safetensors"
+else
+  choice="calibration on $(label "$best_set"), percentile $best, equalization $best_eq"
+  eq_flag=(); [ "$best_eq" = off ] && eq_flag=(--no-equalize)
+  # shellcheck disable=SC2086
+  $R pack --weights fixtures/models/micro.safetensors --calibrate $best_set \
+    --percentile "$best" "${eq_flag[@]}" --fix-noise-data "$data/$val_seq" \
+    --equalized-weights "$tmp/equalized.safetensors" --out fixtures/models/micro.rlm
+fi
+echo "chosen: $choice"
 $R golden --model fixtures/models/micro.rlm --out fixtures/golden --scans \
   fixtures/sim/2019-01-10-13-30-44/radar/1547127044000000.png \
   fixtures/sim/2019-01-10-13-30-44/radar/1547127044252500.png \
@@ -91,7 +113,7 @@ $R eval --model fixtures/models/micro.rlm --weights fixtures/models/micro.safete
 $R eval --model fixtures/models/micro.rlm --weights fixtures/models/micro.safetensors \
   --data "$data" --seqs "${test_seqs[@]}" --every 5 "${baseline[@]}" \
   --out docs/eval | tee docs/eval/table.md
-echo "calibration on $(label "$best_set"), percentile $best, equalization $best_eq (chosen on $val_seq)" >> docs/eval/table.md
+echo "$choice (chosen on $val_seq)" >> docs/eval/table.md
 # The pose filter on every scan of the test traversals (wheel-gyro odometry,
 # the fix noise calibrated into the blob on the validation traversal).
 $R eval --model fixtures/models/micro.rlm --data "$data" --seqs "${test_seqs[@]}" --filter \
