@@ -3,6 +3,7 @@
 
 use std::path::PathBuf;
 
+use radarloc_core::model::ModelConfig;
 use radarloc_host::dataset::oxford::{RadarScan, RADAR};
 use radarloc_host::frontend::model_input;
 use radarloc_host::pose::denormalize;
@@ -200,18 +201,25 @@ impl Pack {
     }
 }
 
+/// The network inputs of the scans at `paths` (the core's front end),
+/// with a progress bar.
+fn model_inputs(cfg: &ModelConfig, paths: &[PathBuf]) -> AnyResult<Vec<Vec<u8>>> {
+    let bar = progress(paths.len());
+    let mut images = Vec::with_capacity(paths.len());
+    for path in paths {
+        images.push(model_input(cfg, &RadarScan::read_png(path, RADAR)?)?);
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    Ok(images)
+}
+
 impl Pack {
     /// Calibrates on `--calibrate` (equalized unless `--no-equalize`).
     fn calibrated(&self, model: &FloatModel) -> AnyResult<Packed> {
         let cfg = *model.config();
         let paths = scan_paths(&self.calibrate)?;
-        let bar = progress(paths.len());
-        let mut images = Vec::with_capacity(paths.len());
-        for path in &paths {
-            images.push(model_input(&cfg, &RadarScan::read_png(path, RADAR)?)?);
-            bar.inc(1);
-        }
-        bar.finish_and_clear();
+        let images = model_inputs(&cfg, &paths)?;
         eprintln!(
             "calibrating {} on {} images (percentile {})",
             cfg.name,
@@ -439,13 +447,7 @@ impl QuantError {
             .into_iter()
             .step_by(self.every.max(1))
             .collect();
-        let bar = progress(paths.len());
-        let mut images = Vec::with_capacity(paths.len());
-        for path in &paths {
-            images.push(model_input(&cfg, &RadarScan::read_png(path, RADAR)?)?);
-            bar.inc(1);
-        }
-        bar.finish_and_clear();
+        let images = model_inputs(&cfg, &paths)?;
         let errors = radarloc_host::tools::quant_error::layer_errors(&float, &int, &images)?;
         outln!("{} images", images.len())?;
         out!("{}", radarloc_host::tools::quant_error::render(&errors))?;
