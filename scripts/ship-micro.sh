@@ -3,7 +3,8 @@
 # golden vectors for the firmware, and the evaluation on the 5 held-out test
 # traversals (docs/eval: table with the nearest-neighbour baseline, CDFs,
 # trajectories; the pose filter's table and plots in docs/eval/filter;
-# quant-error.txt) that README quotes.
+# quant-error.txt; for weights shipped with their trained ranges, the QAT
+# forward on the same scans, qat-forward-table.md) that README quotes.
 #
 #   bash scripts/ship-micro.sh WEIGHTS DATASET [INPUTS]
 #
@@ -114,6 +115,18 @@ $R eval --model fixtures/models/micro.rlm --weights fixtures/models/micro.safete
   --data "$data" --seqs "${test_seqs[@]}" --every 5 "${baseline[@]}" \
   --out docs/eval | tee docs/eval/table.md
 echo "$choice (chosen on $val_seq)" >> docs/eval/table.md
+# A quantization-aware model's float column: the trained network itself
+# (the QAT forward with its trained ranges, fp32) on the same test scans.
+if [ -n "$trained" ] && [ -n "$inputs" ]; then
+  $R inspect --preset MICRO --graph > "$tmp/micro.json"
+  for s in "${test_seqs[@]}"; do
+    [ -f "$inputs/$s.safetensors" ] || $R export-inputs --data "$data" --seqs "$s" --out "$inputs"
+  done
+  PYTHONPATH="$PWD/python${PYTHONPATH:+:$PYTHONPATH}" python3 -m radarloc_train.evaluate \
+    --graph "$tmp/micro.json" --weights fixtures/models/micro.safetensors \
+    --ranges fixtures/models/micro.ranges.json --inputs "$inputs" --seqs "${test_seqs[@]}" \
+    --every 5 --json docs/eval/qat-forward.json | tee docs/eval/qat-forward-table.md
+fi
 # The pose filter on every scan of the test traversals (wheel-gyro odometry,
 # the fix noise calibrated into the blob on the validation traversal).
 $R eval --model fixtures/models/micro.rlm --data "$data" --seqs "${test_seqs[@]}" --filter \
