@@ -64,6 +64,18 @@ def pose_errors(p_hat_m: np.ndarray, logq_hat: np.ndarray, p_m: np.ndarray, logq
     return t, np.degrees(2.0 * np.arccos(dot))
 
 
+def error_summary(t: np.ndarray, r: np.ndarray) -> dict:
+    """Scans, mean and median of translation (m) and rotation (°) errors,
+    as `radarloc eval`'s table rows and `results.json` give them."""
+    return {
+        "scans": int(len(t)),
+        "mean_m": float(t.mean()),
+        "median_m": float(np.median(t)),
+        "mean_deg": float(r.mean()),
+        "median_deg": float(np.median(r)),
+    }
+
+
 def alternate_log_q(log_q: np.ndarray) -> np.ndarray:
     """log of −q for the q of `log_q` (the same rotation from the other
     hemisphere): −v̂·(π − ‖v‖). For a rotation near 180° the two are

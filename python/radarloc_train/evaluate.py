@@ -24,7 +24,7 @@ import numpy as np
 import torch
 from safetensors.torch import load_file
 
-from .data import load_sequence, pose_errors
+from .data import error_summary, load_sequence, pose_errors
 from .graph import RadarLocNet, load_graph
 from .qat import QuantSim
 
@@ -57,16 +57,6 @@ def errors(net: RadarLocNet, images: np.ndarray, mean: np.ndarray, std: np.ndarr
         ps.append(p.double().numpy())
         qs.append(q.double().numpy())
     return np.concatenate(ps) * std + mean, np.concatenate(qs)
-
-
-def summary(t: np.ndarray, r: np.ndarray) -> dict:
-    return {
-        "scans": int(len(t)),
-        "mean_m": float(t.mean()),
-        "median_m": float(np.median(t)),
-        "mean_deg": float(r.mean()),
-        "median_deg": float(np.median(r)),
-    }
 
 
 def main(argv: list[str] | None = None) -> dict:
@@ -104,8 +94,8 @@ def main(argv: list[str] | None = None) -> dict:
         t, r = pose_errors(p, q, seq.position[idx], seq.log_q[idx])
         ts.append(t)
         rs.append(r)
-        rows[name] = summary(t, r)
-    rows["all"] = summary(np.concatenate(ts), np.concatenate(rs))
+        rows[name] = error_summary(t, r)
+    rows["all"] = error_summary(np.concatenate(ts), np.concatenate(rs))
     for name, s in rows.items():
         print(f"| {name} | {s['scans']} | {s['mean_m']:.2f} m, {s['mean_deg']:.2f}° | {s['median_m']:.2f} m, {s['median_deg']:.2f}° |")
     if a.json:

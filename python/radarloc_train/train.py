@@ -25,7 +25,7 @@ import torch.distributed as dist
 from safetensors.torch import load_file, save_file
 from torch import nn
 
-from .data import Sequence, alternate_log_q, load_sequence, normalization, pose_errors
+from .data import Sequence, alternate_log_q, error_summary, load_sequence, normalization, pose_errors
 from .graph import RadarLocNet, load_graph
 from .loss import GeometryAwareLoss
 from .qat import QuantSim
@@ -154,13 +154,7 @@ def evaluate(net: RadarLocNet, seq: Sequence, mean, std, every: int = 1, batch: 
     net.train(was_training)
     p_m = np.concatenate(ps) * std.astype(np.float64) + mean.astype(np.float64)
     t, r = pose_errors(p_m, np.concatenate(qs), seq.position[idx], seq.log_q[idx])
-    return {
-        "scans": int(len(idx)),
-        "mean_m": float(t.mean()),
-        "median_m": float(np.median(t)),
-        "mean_deg": float(r.mean()),
-        "median_deg": float(np.median(r)),
-    }
+    return error_summary(t, r)
 
 
 @torch.no_grad()
