@@ -37,7 +37,9 @@ pub fn calibration_report(model: &FloatModel, ranges: &[GroupRange]) -> String {
     for (id, r) in ranges
         .iter()
         .enumerate()
-        .filter(|&(id, r)| r.count > 0 && int8(id))
+        // A range was seen (calibration) or given (trained ranges: no
+        // values counted, nothing clipped to report).
+        .filter(|&(id, r)| r.min <= r.max && int8(id))
     {
         let producer = g
             .ops()
@@ -46,13 +48,14 @@ pub fn calibration_report(model: &FloatModel, ranges: &[GroupRange]) -> String {
             .map_or_else(String::new, |op| {
                 crate::weights::names::layer_name(op.tag, resnet)
             });
+        let clipped = if r.count > 0 {
+            format!("{:.4}", 100.0 * r.clipped as f64 / r.count as f64)
+        } else {
+            "–".to_string()
+        };
         text.push_str(&format!(
-            "{id:>5}  {producer:<34} {:>12.5} {:>12.5} {:>12.6} {:>5} {:>10.4}\n",
-            r.min,
-            r.max,
-            quant[id].scale,
-            quant[id].zero_point,
-            100.0 * r.clipped as f64 / r.count as f64
+            "{id:>5}  {producer:<34} {:>12.5} {:>12.5} {:>12.6} {:>5} {clipped:>10}\n",
+            r.min, r.max, quant[id].scale, quant[id].zero_point,
         ));
     }
     text
