@@ -7,7 +7,9 @@ use radarloc_core::model::graph::{BufferKind, OpKind};
 use radarloc_core::model::{ModelConfig, MICRO};
 use radarloc_core::ScanGeometry;
 use radarloc_host::reference::float::FloatModel;
-use radarloc_host::tools::ptq::{calibrate, pack_trained, quantize, GroupRange};
+use radarloc_host::tools::ptq::{
+    calibrate, calibration_report, pack_trained, quantize, GroupRange,
+};
 use radarloc_host::tools::trained_ranges::{RangesError, TrainedRanges};
 use radarloc_host::weights::Weights;
 use radarloc_tests::fixture_images;
@@ -58,6 +60,11 @@ fn trained_ranges_quantize_as_the_same_calibrated_ranges() {
         let packed = pack_trained(&model, &trained, ScanGeometry::CTS350X).unwrap();
         assert_eq!(packed.quant, expected, "{}", cfg.name);
         assert!(packed.equalization.groups.is_empty());
+        // The report lists every trained group (one line each, nothing
+        // counted, so no clipped share).
+        let report = calibration_report(&packed.float, &packed.ranges);
+        assert_eq!(report.lines().count() - 1, trained.groups.len(), "{report}");
+        assert!(report.lines().skip(1).all(|l| l.ends_with('–')), "{report}");
     }
 }
 
