@@ -29,24 +29,6 @@ from .graph import RadarLocNet, load_graph
 from .qat import QuantSim
 
 
-def load_ranges(qs: QuantSim, desc: dict, path: Path) -> None:
-    """Sets `qs`'s ranges from a trainer's ranges file (every calibrated
-    group, for this graph)."""
-    doc = json.loads(path.read_text())
-    if doc.get("format") != "radarloc-trained-ranges" or doc.get("version") != 1:
-        raise SystemExit(f"{path}: not a trained-ranges file (format/version)")
-    if doc["preset"] != desc["name"] or doc["fingerprint"] != desc["fingerprint"]:
-        raise SystemExit(f"{path}: ranges of {doc['preset']} ({doc['fingerprint']}), the graph is {desc['name']} ({desc['fingerprint']})")
-    given = {int(g["group"]): (float(g["lo"]), float(g["hi"])) for g in doc["groups"]}
-    if sorted(given) != qs.calibrated:
-        missing = sorted(set(qs.calibrated) - set(given))
-        extra = sorted(set(given) - set(qs.calibrated))
-        raise SystemExit(f"{path}: groups missing {missing}, not calibrated {extra}")
-    for g, (lo, hi) in given.items():
-        qs.lo[g], qs.hi[g] = lo, hi
-        qs.seen[g] = True
-
-
 @torch.no_grad()
 def errors(net: RadarLocNet, images: np.ndarray, mean: np.ndarray, std: np.ndarray, batch: int = 256):
     """Positions (m) and log q of `images` (u8 [N, W, W])."""
@@ -81,7 +63,10 @@ def main(argv: list[str] | None = None) -> dict:
     if a.ranges:
         qs = QuantSim(desc)
         net.enable_qat(qs)
-        load_ranges(qs, desc, Path(a.ranges))
+        try:
+            qs.load_ranges(desc, json.loads(Path(a.ranges).read_text()))
+        except (ValueError, KeyError) as e:
+            raise SystemExit(f"{a.ranges}: {e}") from None
     net.eval()
     rows, ts, rs = {}, [], []
     kind = "QAT forward (trained ranges)" if a.ranges else "float"

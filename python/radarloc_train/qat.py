@@ -131,6 +131,24 @@ class QuantSim(nn.Module):
         }
 
     @torch.no_grad()
+    def load_ranges(self, desc: dict, doc: dict) -> None:
+        """Sets every calibrated group's range from a trained-ranges
+        document (`ranges`' output); ValueError if it is not for this graph
+        or does not cover exactly its calibrated groups."""
+        if doc.get("format") != "radarloc-trained-ranges" or doc.get("version") != 1:
+            raise ValueError("not a trained-ranges file (format/version)")
+        if doc.get("preset") != desc["name"] or doc.get("fingerprint") != desc["fingerprint"]:
+            raise ValueError(f"ranges of {doc.get('preset')} ({doc.get('fingerprint')}), the graph is {desc['name']} ({desc['fingerprint']})")
+        given = {int(g["group"]): (float(g["lo"]), float(g["hi"])) for g in doc["groups"]}
+        if sorted(given) != self.calibrated or len(given) != len(doc["groups"]):
+            missing = sorted(set(self.calibrated) - set(given))
+            extra = sorted(set(given) - set(self.calibrated))
+            raise ValueError(f"groups missing {missing}, not calibrated {extra} (or listed twice)")
+        for g, (lo, hi) in given.items():
+            self.lo[g], self.hi[g] = lo, hi
+            self.seen[g] = True
+
+    @torch.no_grad()
     def end(self, training: bool) -> None:
         """Ends a forward pass: folds this pass's percentiles into the ranges."""
         if training:

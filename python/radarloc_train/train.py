@@ -64,6 +64,9 @@ class TrainConfig:
     qat_percentile: float = 99.9
     qat_momentum: float = 0.01
     qat_calibration_batches: int = 32
+    # Start QAT's ranges from a trained-ranges file instead of calibrating
+    # them (with --qat-momentum 0 they then stay fixed).
+    init_ranges: str | None = None
 
 
 @dataclass
@@ -264,7 +267,13 @@ def run(cfg: TrainConfig, resume: bool = False, max_epochs_this_run: int | None 
         if rank == 0:
             log(f"initialized from {cfg.init} (its epoch {ck['state']['epoch']})")
     if cfg.qat and not (resume and (out / "checkpoint.pt").exists()):
-        calibrate_ranges(net, batches, cfg.qat_calibration_batches)
+        if cfg.init_ranges:
+            try:
+                net.qsim.load_ranges(desc, json.loads(Path(cfg.init_ranges).read_text()))
+            except (ValueError, KeyError) as e:
+                raise SystemExit(f"--init-ranges {cfg.init_ranges}: {e}") from None
+        else:
+            calibrate_ranges(net, batches, cfg.qat_calibration_batches)
     # L_gp alone leaves β_rel, γ_rel without gradients.
     model = nn.parallel.DistributedDataParallel(obj, find_unused_parameters=not cfg.geometric) if world > 1 else obj
     if rank == 0:
@@ -379,6 +388,10 @@ def parse(argv: list[str] | None = None) -> tuple[TrainConfig, bool]:
         help="start from this checkpoint.pt's weights, or an exported .safetensors (fresh optimizer and schedule)",
     )
     a.add_argument("--qat", action="store_true", help="quantization-aware: simulate pack's int8 in the forward pass")
+    a.add_argument(
+        "--init-ranges",
+        help="with --qat: start the ranges from this trained-ranges file (*.ranges.json) instead of calibrating them",
+    )
     d = TrainConfig(graph="", inputs="", train=[], val=None, out="")
     for f in INT_OPTIONS:
         a.add_argument("--" + f.replace("_", "-"), type=int, default=getattr(d, f))
@@ -403,6 +416,7 @@ def parse(argv: list[str] | None = None) -> tuple[TrainConfig, bool]:
         rel_log_weight_min=ns.rel_log_weight_min,
         init=ns.init,
         qat=ns.qat,
+        init_ranges=ns.init_ranges,
         **{f: getattr(ns, f) for f in INT_OPTIONS + FLOAT_OPTIONS},
     )
     return cfg, ns.resume

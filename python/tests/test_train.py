@@ -197,6 +197,13 @@ class Training(unittest.TestCase):
                         want = json.loads((whole / "history.json").read_text())[-1][key]
                         for k in ("mean_m", "median_m", "mean_deg", "median_deg"):
                             self.assertAlmostEqual(got[k], want[k], delta=1e-6 * (1 + abs(want[k])), msg=f"{key} {k}")
+                    # Ranges started from that file and held (momentum 0)
+                    # come out unchanged, while the weights train on.
+                    held = Path(t) / "held"
+                    run(small_config(held, epochs=1, qat=True, qat_momentum=0.0, init=str(whole / "weights.safetensors"), init_ranges=str(ranges)))
+                    self.assertEqual(json.loads((held / "weights.ranges.json").read_text())["groups"], doc["groups"])
+                    w0, w1 = load_file(str(whole / "weights.safetensors")), load_file(str(held / "weights.safetensors"))
+                    self.assertFalse(all(torch.equal(w0[k], w1[k]) for k in w0))
                     # A group missing: refused, nothing written.
                     doc["groups"].pop()
                     bad = Path(t) / "bad.ranges.json"
@@ -205,6 +212,8 @@ class Training(unittest.TestCase):
                     self.assertNotEqual(r.returncode, 0)
                     self.assertIn("no range for quantization group", r.stderr)
                     self.assertFalse((Path(t) / "bad.rlm").exists())
+                    with self.assertRaises(ValueError):
+                        qat.QuantSim(load_graph(Fixture.get() / "MICRO.json")).load_ranges(load_graph(Fixture.get() / "MICRO.json"), doc)
 
 
 class QuantizationAware(unittest.TestCase):
