@@ -53,6 +53,11 @@ spread=$(for s in "${train_seqs[0]}" "${train_seqs[5]}" "${train_seqs[9]}"; do
            ls "$data/$s/radar/"*.png | awk 'NR % 3 == 1'
          done | tr '\n' ' ')
 calib_sets=("$data/${train_seqs[0]}" "$spread")
+# A blob's int8 mean translation error (m) on the validation traversal.
+val_error() {
+  $R eval --model "$1" --data "$data" --seqs "$val_seq" --every 5 \
+    | awk -F'|' '$2 ~ /^ all / { split($6, a, " "); print a[1] }'
+}
 label() { if [ "$(wc -w <<< "$1")" = 1 ]; then echo "one training traversal"; else echo "every 3rd scan of three training traversals"; fi; }
 best=""
 best_set=""
@@ -64,8 +69,7 @@ for c in "${calib_sets[@]}"; do
       flag=(); [ "$eq" = off ] && flag=(--no-equalize)
       # shellcheck disable=SC2086 # $c is a list of folders
       $R pack --weights "$weights" --calibrate $c --percentile "$p" "${flag[@]}" --out "$tmp/micro.rlm" >/dev/null
-      err=$($R eval --model "$tmp/micro.rlm" --data "$data" --seqs "$val_seq" --every 5 \
-            | awk -F'|' '$2 ~ /^ all / { split($6, a, " "); print a[1] }')
+      err=$(val_error "$tmp/micro.rlm")
       echo "calibration on $(label "$c"), percentile $p, equalization $eq: int8 mean translation error on the validation traversal $err m"
       if [ -z "$best" ] || awk -v a="$err" -v b="$best_err" 'BEGIN { exit !(a < b) }'; then
         best=$p
@@ -80,8 +84,7 @@ ranges=${weights%.safetensors}.ranges.json
 trained=""
 if [ -f "$ranges" ]; then
   $R pack --weights "$weights" --ranges "$ranges" --out "$tmp/micro.rlm" >/dev/null
-  err=$($R eval --model "$tmp/micro.rlm" --data "$data" --seqs "$val_seq" --every 5 \
-        | awk -F'|' '$2 ~ /^ all / { split($6, a, " "); print a[1] }')
+  err=$(val_error "$tmp/micro.rlm")
   echo "the ranges quantization-aware training learned ($ranges): int8 mean translation error on the validation traversal $err m"
   if awk -v a="$err" -v b="$best_err" 'BEGIN { exit !(a <= b) }'; then trained=yes; fi
 fi

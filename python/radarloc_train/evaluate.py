@@ -30,15 +30,18 @@ from .qat import QuantSim
 
 
 @torch.no_grad()
-def errors(net: RadarLocNet, images: np.ndarray, mean: np.ndarray, std: np.ndarray, batch: int = 256):
-    """Positions (m) and log q of `images` (u8 [N, W, W])."""
+def predict_poses(net: RadarLocNet, images: np.ndarray, mean: np.ndarray, std: np.ndarray, batch: int = 256):
+    """Positions (m, f64: the normalized output times `std` plus `mean`)
+    and log q of `images` (u8 [N, W, W]), in batches, channels-last; the
+    caller sets train or eval mode."""
     ps, qs = [], []
     for k in range(0, len(images), batch):
         x = torch.from_numpy(images[k : k + batch]).unsqueeze(1).float().div_(255.0)
         p, q = net(x.contiguous(memory_format=torch.channels_last))
         ps.append(p.double().numpy())
         qs.append(q.double().numpy())
-    return np.concatenate(ps) * std + mean, np.concatenate(qs)
+    std64, mean64 = np.asarray(std, np.float64), np.asarray(mean, np.float64)
+    return np.concatenate(ps) * std64 + mean64, np.concatenate(qs)
 
 
 def main(argv: list[str] | None = None) -> dict:
@@ -75,7 +78,7 @@ def main(argv: list[str] | None = None) -> dict:
     for name in a.seqs:
         seq = load_sequence(a.inputs, name)
         idx = np.arange(0, len(seq), a.every)
-        p, q = errors(net, seq.images[idx], mean, std)
+        p, q = predict_poses(net, seq.images[idx], mean, std)
         t, r = pose_errors(p, q, seq.position[idx], seq.log_q[idx])
         ts.append(t)
         rs.append(r)

@@ -26,6 +26,7 @@ from safetensors.torch import load_file, save_file
 from torch import nn
 
 from .data import Sequence, alternate_log_q, error_summary, load_sequence, normalization, pose_errors
+from .evaluate import predict_poses
 from .graph import RadarLocNet, load_graph
 from .loss import GeometryAwareLoss
 from .qat import QuantSim
@@ -147,16 +148,9 @@ def evaluate(net: RadarLocNet, seq: Sequence, mean, std, every: int = 1, batch: 
     was_training = net.training
     net.eval()
     idx = np.arange(0, len(seq), every)
-    ps, qs = [], []
-    for k in range(0, len(idx), batch):
-        sel = idx[k : k + batch]
-        x = torch.from_numpy(seq.images[sel]).unsqueeze(1).float().div_(255.0)
-        p, q = net(x.contiguous(memory_format=torch.channels_last))
-        ps.append(p.double().numpy())
-        qs.append(q.double().numpy())
+    p_m, q = predict_poses(net, seq.images[idx], mean, std, batch)
     net.train(was_training)
-    p_m = np.concatenate(ps) * std.astype(np.float64) + mean.astype(np.float64)
-    t, r = pose_errors(p_m, np.concatenate(qs), seq.position[idx], seq.log_q[idx])
+    t, r = pose_errors(p_m, q, seq.position[idx], seq.log_q[idx])
     return error_summary(t, r)
 
 

@@ -192,9 +192,9 @@ pub fn quant_params(lo: f32, hi: f32) -> BufferRecord {
     }
 }
 
-/// Per-buffer quantization: fixed for the input and the sigmoid's output,
-/// calibrated for everything else, shared within each group.
-pub fn buffer_quantization(g: &HostGraph, ranges: &[GroupRange]) -> Vec<BufferRecord> {
+/// The groups whose quantization is fixed (the input's, the sigmoid
+/// output's), by group; `None` where it is calibrated (or trained).
+pub fn fixed_quantization(g: &HostGraph) -> Vec<Option<BufferRecord>> {
     let mut fixed: Vec<Option<BufferRecord>> = vec![None; g.buffer_count()];
     for op in g.ops() {
         let group = usize::from(g.buffers()[usize::from(op.output.buffer)].group);
@@ -214,6 +214,13 @@ pub fn buffer_quantization(g: &HostGraph, ranges: &[GroupRange]) -> Vec<BufferRe
             | OpKind::FullyConnected { .. } => {}
         }
     }
+    fixed
+}
+
+/// Per-buffer quantization: fixed for the input and the sigmoid's output,
+/// calibrated for everything else, shared within each group.
+pub fn buffer_quantization(g: &HostGraph, ranges: &[GroupRange]) -> Vec<BufferRecord> {
+    let fixed = fixed_quantization(g);
     g.buffers()
         .iter()
         .map(|b| {

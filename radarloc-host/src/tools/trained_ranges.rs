@@ -18,11 +18,11 @@
 
 use serde::Deserialize;
 
-use radarloc_core::model::graph::{BufferKind, OpKind};
+use radarloc_core::model::graph::BufferKind;
 use radarloc_core::model::ModelConfig;
 
 use crate::graph::HostGraph;
-use crate::tools::ptq::GroupRange;
+use crate::tools::ptq::{fixed_quantization, GroupRange};
 
 /// The `format` field's value.
 pub const FORMAT: &str = "radarloc-trained-ranges";
@@ -167,16 +167,12 @@ impl TrainedRanges {
 /// `needed[g]`: group `g` holds int8 values whose quantization is
 /// calibrated (not the fixed input or sigmoid quantization).
 fn calibrated_groups(graph: &HostGraph) -> Vec<bool> {
+    let fixed = fixed_quantization(graph);
     let mut needed = vec![false; graph.buffer_count()];
     for b in graph.buffers() {
-        if b.kind == BufferKind::Int8 {
-            needed[usize::from(b.group)] = true;
-        }
-    }
-    for op in graph.ops() {
-        if matches!(op.kind, OpKind::Quantize | OpKind::Sigmoid) {
-            let group = graph.buffers()[usize::from(op.output.buffer)].group;
-            needed[usize::from(group)] = false;
+        let group = usize::from(b.group);
+        if b.kind == BufferKind::Int8 && fixed[group].is_none() {
+            needed[group] = true;
         }
     }
     needed
