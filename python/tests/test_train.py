@@ -38,6 +38,7 @@ from radarloc_train.graph import RadarLocNet, load_graph  # noqa: E402
 from radarloc_train import qat  # noqa: E402
 from radarloc_train.average import average  # noqa: E402
 from radarloc_train import evaluate  # noqa: E402
+from radarloc_train import layer_diff  # noqa: E402
 from radarloc_train.train import Batches, TrainConfig, calibrate_ranges, export_weights, run  # noqa: E402
 from radarloc_train.data import load_sequence, normalization  # noqa: E402
 
@@ -118,6 +119,38 @@ class ForwardConformance(unittest.TestCase):
             p, q = net(x)
         self.assertLess((p - ref["p_norm"]).abs().max().item(), 1e-4)
         self.assertLess((q - ref["log_q"]).abs().max().item(), 1e-4)
+
+    def test_shipped_blob_runs_the_trained_network(self):
+        """The shipped blob (packed with its trained ranges) against the QAT
+        forward it was trained as, layer by layer (`layer_diff`): the same
+        input codes; on the first convolution, before any flip can grow, at
+        most one code of difference and on under 2 % of the codes (the two
+        requantization roundings), every layer compared. A scan of another
+        sequence is refused."""
+        d = Fixture.get()
+        models = ROOT / "fixtures" / "models"
+        args = dict(graph=str(d / "MICRO.json"), weights=str(models / "micro.safetensors"), ranges=str(models / "micro.ranges.json"))
+        desc, net, qs = layer_diff.qat_network(**args)
+        seq = load_sequence(d / "inputs", SEQS[1])
+        with tempfile.TemporaryDirectory() as t:
+            k = 3
+            dump = Path(t) / "dump"
+            scan = ROOT / "fixtures" / "sim" / SEQS[1] / "radar" / f"{seq.timestamps[k]}.png"
+            radarloc("run-reference", "--model", str(models / "micro.rlm"), "--scan", str(scan), "--dump", str(dump))
+            self.assertEqual(layer_diff.find_scan(seq.images, dump), k)
+            rows = layer_diff.compare(desc, qs, layer_diff.qat_layers(net, qs, seq.images[k]), dump)
+            self.assertEqual(len(rows), len(desc["ops"]))
+            self.assertEqual((rows[0].kind, rows[0].differ), ("quantize", 0.0))
+            first = next(r for r in rows if r.kind == "conv")
+            print(f"first conv {first.name}: {100 * first.differ:.2f} % of codes differ, max {first.max_lsb} LSB")
+            self.assertLessEqual(first.max_lsb, 1)
+            self.assertLess(first.differ, 0.02)
+            # The head outputs are compared as floats, and are close.
+            heads = [r for r in rows if r.differ is None]
+            self.assertEqual(len(heads), 2)
+            self.assertTrue(all(r.max_abs < 0.1 for r in heads), heads)
+            with self.assertRaises(ValueError):
+                layer_diff.find_scan(load_sequence(d / "inputs", SEQS[0]).images, dump)
 
 
 def small_config(out: Path, epochs: int = 2, **kw) -> TrainConfig:
