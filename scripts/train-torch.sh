@@ -6,7 +6,7 @@
 # than one 2-thread process, and one leaves a core for other work).
 # Resumable: run it again after a stop.
 #
-#   bash scripts/train-torch.sh DATASET INPUTS OUT [ARM ...]     (default: gp; also total, gp16, gp16x, gp16x-ft, total-ft, qat, qat-low, qat-r2, qat-r3, qat-r3-b32, frozen-1e-5, frozen-3e-5, qat-r4, gp16x-long)
+#   bash scripts/train-torch.sh DATASET INPUTS OUT [ARM ...]     (default: gp; also total, gp16, gp16x, gp16x-ft, total-ft, qat, qat-low, qat-r2, qat-r3, qat-r3-b32, frozen-1e-5, frozen-3e-5, qat-r4, qat-r4-bf16, gp16x-long)
 #
 # DATASET is `radarloc simulate --out DATASET --validation 1 --extra-train 5`
 # (the default 5 + 5 traversals, one validation traversal, five more
@@ -91,17 +91,23 @@ for arm in "${arms[@]}"; do
       extra=(--samples-per-batch 16 --scans-per-sample 1 --train $TRAIN $EXTRA --epochs 3
              --lr "$lr" --lr-min 1e-6 --warmup-steps 0 --qat --qat-momentum 0 --beta0 -3.527 --gamma0 -4.215
              --init "$out/qat-r3/epoch-015.safetensors" --init-ranges "$out/qat-r3/epoch-015.ranges.json") ;;
-    # A fourth QAT cycle, a warm restart of the shipped epoch (qat-r3's 15th)
-    # starting from its trained ranges (--init-ranges; they keep moving):
-    # qat-r3's recipe again, as each restart so far lowered the training
-    # and the validation error (3.25 → 2.89 m).
-    qat-r4) extra=(--samples-per-batch 16 --scans-per-sample 1 --train $TRAIN $EXTRA --epochs 16
-                   --lr 2e-4 --lr-min 1e-6 --warmup-steps 300 --qat --beta0 -3.528 --gamma0 -4.215
-                   --init "$out/qat-r3/epoch-015.safetensors" --init-ranges "$out/qat-r3/epoch-015.ranges.json") ;;
+    # A fourth QAT cycle with the blob's own rounding simulated
+    # (`--qat-rounding tflite`, the default since this cycle: TFLite's double
+    # rounding, the int32 bias, rounded-mean pools): a warm restart of the
+    # shipped epoch (qat-r3's 15th) from its trained ranges, lr 2e-4 cosine,
+    # 8 epochs. qat-r4 in fp32 (the simulation is then bit-exact: the
+    # trained network *is* the blob), qat-r4-bf16 under bf16 autocast (the
+    # accumulators are not exact there; the rounding is applied to the
+    # bf16 values).
+    qat-r4|qat-r4-bf16)
+      prec=(--fp32); [ "$arm" = qat-r4-bf16 ] && prec=()
+      extra=("${prec[@]}" --samples-per-batch 16 --scans-per-sample 1 --train $TRAIN $EXTRA --epochs 8
+             --lr 2e-4 --lr-min 1e-6 --warmup-steps 300 --qat --beta0 -3.528 --gamma0 -4.215
+             --init "$out/qat-r3/epoch-015.safetensors" --init-ranges "$out/qat-r3/epoch-015.ranges.json") ;;
     # gp16x with twice the schedule (60 epochs, one cosine cycle): whether
     # the float model's error (the median target's limit) falls with steps.
     gp16x-long) extra=(--samples-per-batch 16 --scans-per-sample 1 --train $TRAIN $EXTRA --epochs 60) ;;
-    *) echo "unknown arm $arm (gp, total, gp16, gp16x, gp16x-ft, total-ft, qat, qat-low, qat-r2, qat-r3, qat-r3-b32, frozen-1e-5, frozen-3e-5, qat-r4, gp16x-long)"; exit 2 ;;
+    *) echo "unknown arm $arm (gp, total, gp16, gp16x, gp16x-ft, total-ft, qat, qat-low, qat-r2, qat-r3, qat-r3-b32, frozen-1e-5, frozen-3e-5, qat-r4, qat-r4-bf16, gp16x-long)"; exit 2 ;;
   esac
   python3 -m radarloc_train.train "${common[@]}" "${extra[@]}" --out "$out/$arm" > "$out/$arm.log" 2>&1 &
 done

@@ -49,6 +49,7 @@ def main(argv: list[str] | None = None) -> dict:
     ap.add_argument("--graph", required=True, help="`radarloc inspect --preset P --graph` output")
     ap.add_argument("--weights", required=True, help="exported weights (safetensors)")
     ap.add_argument("--ranges", help="the run's trained ranges: simulate pack --ranges' int8")
+    ap.add_argument("--rounding", choices=["tflite", "nearest"], default="tflite", help="with --ranges: the blob's rounding (bit-exact in fp32) or round to nearest once")
     ap.add_argument("--inputs", required=True, help="`radarloc export-inputs` folder")
     ap.add_argument("--seqs", nargs="+", required=True)
     ap.add_argument("--every", type=int, default=1, help="every n-th scan (as `radarloc eval --every`)")
@@ -64,7 +65,7 @@ def main(argv: list[str] | None = None) -> dict:
     mean = st[desc["translation_mean"]].double().numpy()
     std = st[desc["translation_std"]].double().numpy()
     if a.ranges:
-        qs = QuantSim(desc)
+        qs = QuantSim(desc, rounding=a.rounding)
         net.enable_qat(qs)
         try:
             qs.load_ranges(desc, json.loads(Path(a.ranges).read_text()))

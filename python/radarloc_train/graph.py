@@ -126,13 +126,24 @@ class RadarLocNet(nn.Module):
         for op, m in zip(self.ops, self.layers):
             kind = op["kind"]
             ins = op["inputs"]
+
+            def in_scale(k: int) -> float | None:
+                # The scale of input k (a concatenated conv's two inputs
+                # share their consumer's group); None before it has a range.
+                q = qs.quant(ins[k]["buffer"]) if qs is not None else None
+                return q[0] if q is not None else None
+
+            # What the requantization sees (qat.QuantSim.activation): the
+            # accumulator's unit or an average pool's window.
+            acc_scale, count = None, None
             if kind == "quantize":
                 y = images
             elif kind == "conv":
                 x = read(ins[0]) if len(ins) == 1 else torch.cat([read(ins[0]), read(ins[1])], 1)
                 if qs is not None and qs.enabled and hasattr(m, "conv"):
-                    y = qat.conv_forward(m, op, x)
-                    pieces[op["output"]["buffer"]].append((op["output"]["c0"], qs.activation(op["output"]["buffer"], y)))
+                    y, acc_scale = qat.conv_forward(m, op, x, in_scale(0))
+                    y = qs.activation(op["output"]["buffer"], y, acc_scale=acc_scale)
+                    pieces[op["output"]["buffer"]].append((op["output"]["c0"], y))
                     continue
                 if op["broadcast"] > 1:
                     x = x.repeat(1, op["broadcast"], 1, 1)
@@ -142,33 +153,45 @@ class RadarLocNet(nn.Module):
                 if op["relu"]:
                     y = F.relu(y)
             elif kind == "affine":
-                y = m.bn(read(ins[0]))
+                if qs is not None and qs.enabled:
+                    y, acc_scale = qat.affine_forward(m.bn, read(ins[0]), in_scale(0))
+                else:
+                    y = m.bn(read(ins[0]))
                 if op["relu"]:
                     y = F.relu(y)
             elif kind == "max_pool":
                 y = F.max_pool2d(read(ins[0]), op["k"], op["stride"], op["pad"])
             elif kind == "avg_pool":
                 y = F.avg_pool2d(read(ins[0]), op["k"], op["stride"])
+                count = op["k"] * op["k"]
             elif kind == "upsample2x":
                 _, h, w = self.buffers_desc[op["output"]["buffer"]]["shape"]
                 y = read(ins[0]).repeat_interleave(2, 2).repeat_interleave(2, 3)[:, :, :h, :w]
+                acc_scale = in_scale(0)
             elif kind == "mean":
                 x = read(ins[0])
                 g = op["groups"]
                 y = x.reshape(n, g, x.shape[1] // g, x.shape[2], x.shape[3]).mean(1)
+                acc_scale = None if in_scale(0) is None else in_scale(0) / g
             elif kind == "sigmoid":
                 y = torch.sigmoid(read(ins[0]))
             elif kind == "mul":
                 y = read(ins[0]) * read(ins[1])
+                acc_scale = None if None in (in_scale(0), in_scale(1)) else in_scale(0) * in_scale(1)
             elif kind == "add":
                 y = read(ins[0]) + read(ins[1])
                 if op["relu"]:
                     y = F.relu(y)
             elif kind == "global_avg_pool":
-                y = read(ins[0]).mean((2, 3), keepdim=True)
+                x = read(ins[0])
+                y = x.mean((2, 3), keepdim=True)
+                count = x.shape[2] * x.shape[3]
             elif kind == "fully_connected":
                 x = read(ins[0]).flatten(1)
-                y = qat.linear_forward(m, x) if qs is not None and qs.enabled else m.linear(x)
+                if qs is not None and qs.enabled:
+                    y, acc_scale = qat.linear_forward(m, x, in_scale(0))
+                else:
+                    y = m.linear(x)
                 if op["relu"]:
                     y = F.relu(y)
                 if op.get("head_output"):
@@ -177,7 +200,7 @@ class RadarLocNet(nn.Module):
             else:
                 raise ValueError(f"op {op['index']}: unknown kind {kind!r}")
             if qs is not None:
-                y = qs.activation(op["output"]["buffer"], y)
+                y = qs.activation(op["output"]["buffer"], y, acc_scale=acc_scale, count=count)
             pieces[op["output"]["buffer"]].append((op["output"]["c0"], y))
         if qs is not None:
             qs.end(self.training)

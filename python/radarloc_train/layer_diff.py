@@ -50,12 +50,12 @@ class LayerDiff:
     max_abs: float | None
 
 
-def qat_network(graph: str, weights: str, ranges: str) -> tuple[dict, RadarLocNet, qat.QuantSim]:
+def qat_network(graph: str, weights: str, ranges: str, rounding: str = "tflite") -> tuple[dict, RadarLocNet, qat.QuantSim]:
     """The trained network in eval mode with its trained ranges loaded."""
     desc = load_graph(graph)
     net = RadarLocNet(desc)
     net.load_documented_state(load_file(weights))
-    qs = qat.QuantSim(desc)
+    qs = qat.QuantSim(desc, rounding=rounding)
     net.enable_qat(qs)
     qs.load_ranges(desc, json.loads(Path(ranges).read_text()))
     net.eval()
@@ -69,8 +69,8 @@ def qat_layers(net: RadarLocNet, qs: qat.QuantSim, image: np.ndarray) -> list[tu
     seen: list[tuple[int, torch.Tensor]] = []
     activation = qs.activation
 
-    def record(buffer: int, y: torch.Tensor) -> torch.Tensor:
-        out = activation(buffer, y)
+    def record(buffer: int, y: torch.Tensor, **kw) -> torch.Tensor:
+        out = activation(buffer, y, **kw)
         seen.append((buffer, out.detach().double()[0]))
         return out
 
@@ -140,11 +140,12 @@ def main(argv: list[str] | None = None) -> list[LayerDiff]:
     ap.add_argument("--inputs", required=True, help="`radarloc export-inputs` folder")
     ap.add_argument("--seq", required=True, help="the sequence the dumped scan is from")
     ap.add_argument("--dump", required=True, help="`radarloc run-reference --dump` folder")
+    ap.add_argument("--rounding", choices=["tflite", "nearest"], default="tflite", help="the simulation's rounding (qat.QuantSim)")
     ap.add_argument("--json", help="also write the rows here")
     a = ap.parse_args(argv)
     torch.set_num_threads(1)
     try:
-        desc, net, qs = qat_network(a.graph, a.weights, a.ranges)
+        desc, net, qs = qat_network(a.graph, a.weights, a.ranges, a.rounding)
         seq = load_sequence(a.inputs, a.seq)
         k = find_scan(seq.images, Path(a.dump))
         rows = compare(desc, qs, qat_layers(net, qs, seq.images[k]), Path(a.dump))

@@ -17,6 +17,21 @@ What is simulated, as `pack` will quantize it:
 - fixed quantizations: the input (1/255, −128) and the sigmoid's output
   (1/256, −128); the head outputs stay float (int32 dequantized).
 
+Rounding (`rounding="tflite"`, the default) is the blob's own: every
+requantizing op (convolution, affine, fully connected, upsample, mean,
+mul) rounds as TFLite's `MultiplyByQuantizedMultiplier` does — first to
+2^-shift of an output LSB (`SaturatingRoundingDoublingHighMul`), then by
+the shift, both half away from zero — with the int32 bias (the
+accumulator recovered from the fp32 output where it is exact), and the
+average pools take the rounded mean of the codes. Round to nearest once
+(`rounding="nearest"`, what the first QAT cycles trained with) misses
+that double rounding lifts about 1.5 % of codes by one (values within
+2^-(shift+1) LSB below a tie), a bias of about +1/64 LSB per op that
+DenseNet's pre-activation BatchNorm then stretches (gains up to ×14 in
+MICRO): on the shipped model the int8 network was then 0.9 m and 0.4° away
+from its QAT forward per scan (`layer_diff`). The add of the ResNet
+variant keeps round to nearest.
+
 Gradients pass straight through the rounding (zero outside the clamp), as
 `torch.fake_quantize_*` define them. The trainer writes the tracked ranges
 beside every exported weights file (`*.ranges.json`, `QuantSim.ranges`):
@@ -27,39 +42,98 @@ calibrates its own ranges on real scans, as for any float model.
 
 from __future__ import annotations
 
+import math
+
+import numpy as np
 import torch
 from torch import nn
 from torch.nn import functional as F
 
-INPUT_QUANT = (1.0 / 255.0, -128)
+def f32(x: float) -> float:
+    """`x` rounded to f32 (the blob stores scales as f32)."""
+    return float(np.float32(x))
+
+
+INPUT_QUANT = (f32(1.0 / 255.0), -128)
 SIGMOID_QUANT = (1.0 / 256.0, -128)
 # Values per group and batch the percentile is taken over (a strided sample).
 SAMPLE = 1 << 16
 
 
 def quant_params(lo: float, hi: float) -> tuple[float, int]:
-    """`ptq::quant_params`: asymmetric int8 covering [lo, hi] ∪ {0}."""
+    """`ptq::quant_params`: asymmetric int8 covering [lo, hi] ∪ {0}, the
+    zero point from the f64 scale (half away from zero), the scale then
+    stored as f32."""
     lo, hi = min(lo, 0.0), max(hi, 0.0)
     scale = (hi - lo) / 255.0 if hi > lo else 1.0 / 255.0
-    zp = int(max(-128.0, min(127.0, round(-128.0 - lo / scale))))
-    return scale, zp
+    zp = int(max(-128.0, min(127.0, math.floor(abs(-128.0 - lo / scale) + 0.5) * math.copysign(1.0, -128.0 - lo / scale))))
+    return f32(scale), zp
 
 
-def fake_quant_weight(w: torch.Tensor) -> torch.Tensor:
-    """Symmetric per-output-channel int8 (±127), `ptq::quantize_rows`."""
-    w = w.float()
+def fake_quant_weight(w: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    """Symmetric per-output-channel int8 (±127), `ptq::quantize_rows` in
+    its f64 arithmetic (scale max|w|/127, half away from zero): the
+    fake-quantized weights (float64, straight-through gradient) and their
+    per-channel scales."""
+    w = w.double()
     flat = w.reshape(w.shape[0], -1)
     scale = (flat.abs().amax(1).detach() / 127.0).clamp_min(1e-12)
-    zp = torch.zeros(w.shape[0], dtype=torch.int32)
-    return torch.fake_quantize_per_channel_affine(w, scale, zp, 0, -127, 127)
+    s = scale.reshape(-1, *([1] * (w.dim() - 1)))
+    with torch.no_grad():
+        wq = round_half_away(w / s).clamp(-127, 127) * s
+    return w + (wq - w).detach(), scale
+
+
+def round_half_away(x: torch.Tensor) -> torch.Tensor:
+    """Round half away from zero (C's `round`, Rust's `f64::round`)."""
+    return torch.sign(x) * torch.floor(x.abs() + 0.5)
+
+
+def quantize_multiplier(real: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    """TFLite `QuantizeMultiplier` (`reference/tflite.rs`): the Q31
+    multiplier M0 and the shift (positive = left), int64 tensors."""
+    q, e = torch.frexp(real.double())
+    m0 = round_half_away(q * float(1 << 31)).long()
+    carry = m0 == (1 << 31)
+    m0 = torch.where(carry, m0 // 2, m0)
+    e = torch.where(carry, e + 1, e).long()
+    small = (real == 0) | (e < -31)
+    return torch.where(small, 0, m0), torch.where(small, 0, e)
+
+
+def multiply_by_quantized_multiplier(acc: torch.Tensor, real: torch.Tensor) -> torch.Tensor:
+    """TFLite `MultiplyByQuantizedMultiplier(acc, M0, shift)` on int64
+    accumulators, bit for bit: `SaturatingRoundingDoublingHighMul` of
+    acc·2^left, then `RoundingDivideByPOT` by the right shift (both round
+    half away from zero)."""
+    m0, shift = quantize_multiplier(real)
+    left, right = shift.clamp_min(0), (-shift).clamp_min(0)
+    ab = (acc << left) * m0
+    nudge = torch.where(ab >= 0, 1 << 30, 1 - (1 << 30))
+    x = torch.div(ab + nudge, 1 << 31, rounding_mode="trunc")
+    mask = (torch.ones_like(right) << right) - 1
+    threshold = (mask >> 1) + (x < 0).long()
+    return (x >> right) + ((x & mask) > threshold).long()
+
+
+def tflite_requantize_real(v: torch.Tensor, multiplier: torch.Tensor) -> torch.Tensor:
+    """The same rounding on a real `v` (output LSB: the accumulator times
+    `multiplier`) when the accumulator is not known exactly (bf16): to
+    2^-right LSB first, then by 2^right, both half away from zero."""
+    _, e = torch.frexp(multiplier.double())
+    step = torch.ldexp(torch.ones_like(v), (-e).clamp_min(0))
+    return round_half_away(round_half_away(v * step) / step)
 
 
 class QuantSim(nn.Module):
     """Activation ranges per quantization group (buffers: saved with the
     checkpoint) and the fake quantizers the network calls."""
 
-    def __init__(self, desc: dict, percentile: float = 99.9, momentum: float = 0.01, observe_every: int = 4):
+    def __init__(self, desc: dict, percentile: float = 99.9, momentum: float = 0.01, observe_every: int = 4, rounding: str = "tflite"):
         super().__init__()
+        if rounding not in ("tflite", "nearest"):
+            raise ValueError(f"rounding {rounding!r}: tflite or nearest")
+        self.rounding = rounding
         bufs = desc["buffers"]
         self.group = [int(b.get("group", i)) for i, b in enumerate(bufs)]
         self.int8 = [b["kind"] == "int8" for b in bufs]
@@ -94,9 +168,24 @@ class QuantSim(nn.Module):
         self._observing = self.always_observe or (training and (first or int(self.steps) % self.observe_every == 0))
         self._pending = {}
 
-    def activation(self, buffer: int, y: torch.Tensor) -> torch.Tensor:
+    def quant(self, buffer: int) -> tuple[float, int] | None:
+        """(scale, zero point) of `buffer`'s group, None for a float buffer
+        or before the group has a range."""
+        if not self.int8[buffer]:
+            return None
+        g = self.group[buffer]
+        if g in self.fixed:
+            return self.fixed[g]
+        if bool(self.seen[g]):
+            return quant_params(float(self.lo[g]), float(self.hi[g]))
+        return None
+
+    def activation(self, buffer: int, y: torch.Tensor, acc_scale: torch.Tensor | float | None = None, count: int | None = None) -> torch.Tensor:
         """`y` as int8 in `buffer`'s group would hold it (identity for
-        float outputs, and before the group has a range)."""
+        float outputs, and before the group has a range). With TFLite
+        rounding, `acc_scale` (broadcastable to `y`) is the real value of
+        one accumulator unit of a requantizing op (s_in·s_w[c], s_in,
+        s_a·s_b, …) and `count` the window of an average pool."""
         if not self.int8[buffer]:
             return y
         g = self.group[buffer]
@@ -104,15 +193,33 @@ class QuantSim(nn.Module):
             flat = y.detach().float().reshape(-1)
             step = max(1, flat.numel() // SAMPLE)
             self._pending.setdefault(g, []).append(flat[::step])
-        if not self.enabled:
+        q = self.quant(buffer) if self.enabled else None
+        if q is None:
             return y
-        if g in self.fixed:
-            scale, zp = self.fixed[g]
-        elif bool(self.seen[g]):
-            scale, zp = quant_params(float(self.lo[g]), float(self.hi[g]))
-        else:
-            return y
-        return torch.fake_quantize_per_tensor_affine(y.float(), scale, zp, -128, 127).to(y.dtype)
+        scale, zp = q
+        if self.rounding == "nearest":
+            return torch.fake_quantize_per_tensor_affine(y.float(), scale, zp, -128, 127).to(y.dtype)
+        with torch.no_grad():
+            v = y.detach().double()
+            if count is not None:
+                # TFLite's average pool: the rounded mean of the codes.
+                total = torch.round((v / scale + zp) * count)
+                code = round_half_away(total / count)
+            elif acc_scale is not None:
+                a = torch.as_tensor(acc_scale, dtype=torch.float64)
+                m = a / scale
+                if y.dtype in (torch.float32, torch.float64):
+                    # The int32 accumulator (bias included), exact in fp32.
+                    code = multiply_by_quantized_multiplier(torch.round(v / a).long(), m).double() + zp
+                else:
+                    # bf16: the real value is all there is.
+                    code = tflite_requantize_real(v / scale, m) + zp
+            else:
+                code = round_half_away(v / scale) + zp
+            inside = (code >= -128) & (code <= 127)
+            out = ((code.clamp(-128, 127) - zp) * scale).to(y.dtype)
+        # Straight through inside the int8 range, zero gradient outside.
+        return torch.where(inside, y + (out - y).detach(), out)
 
     def ranges(self, desc: dict) -> dict:
         """The tracked range of every calibrated group, as `pack --ranges`
@@ -166,28 +273,63 @@ class QuantSim(nn.Module):
 
 
 def folded_conv(conv: nn.Conv2d, bn: nn.BatchNorm2d | None, broadcast: int) -> tuple[torch.Tensor, torch.Tensor | None]:
-    """The weight and bias `pack` quantizes: BatchNorm (running statistics)
-    folded in, a `broadcast`-times repeated input summed out."""
-    w = conv.weight
-    b = conv.bias
+    """The weight and bias `pack` quantizes, in its arithmetic: BatchNorm
+    (running statistics) as a = γ/√(var+ε) and t = β − μ·a in f32, folded
+    in f64 (w·a, b·a + t), a `broadcast`-times repeated input summed out."""
+    w = conv.weight.double()
+    b = None if conv.bias is None else conv.bias.double()
     if bn is not None:
-        k = bn.weight / torch.sqrt(bn.running_var + bn.eps)
-        w = w * k.reshape(-1, 1, 1, 1)
-        b0 = b if b is not None else torch.zeros_like(bn.running_mean)
-        b = bn.bias + (b0 - bn.running_mean) * k
+        a = bn.weight / torch.sqrt(bn.running_var + bn.eps)
+        t = bn.bias - bn.running_mean * a
+        w = w * a.double().reshape(-1, 1, 1, 1)
+        b = (b * a.double() if b is not None else 0.0) + t.double()
     if broadcast > 1:
         cout, cin, kh, kw = w.shape
         w = w.reshape(cout, broadcast, cin // broadcast, kh, kw).sum(1)
     return w, b
 
 
-def conv_forward(m: nn.Module, op: dict, x: torch.Tensor) -> torch.Tensor:
-    """A conv op with folded, fake-quantized weights (input not repeated:
-    the broadcast is in the weights)."""
+def fake_quant_bias(b: torch.Tensor, acc_scale: torch.Tensor) -> torch.Tensor:
+    """The int32 bias on its accumulator grid (`ptq::finish_channels`:
+    b/(s_in·s_w[c]) rounded half away from zero), straight through; so the
+    accumulator the fp32 output carries is an integer."""
+    b = b.double()
+    with torch.no_grad():
+        bq = round_half_away(b / acc_scale) * acc_scale
+    return b + (bq - b).detach()
+
+
+def conv_forward(m: nn.Module, op: dict, x: torch.Tensor, s_in: float | None) -> tuple[torch.Tensor, torch.Tensor | None]:
+    """A conv op with folded, fake-quantized weights and (the input's scale
+    `s_in` known) bias (input not repeated: the broadcast is in the
+    weights), and its accumulator's unit s_in·s_w `[1, C, 1, 1]`."""
     w, b = folded_conv(m.conv, m.bn if op["bn"] else None, op["broadcast"])
-    y = F.conv2d(x, fake_quant_weight(w).to(x.dtype), None if b is None else b.to(x.dtype), op["stride"], op["pad"])
-    return F.relu(y) if op["relu"] else y
+    wq, scale = fake_quant_weight(w)
+    acc = None if s_in is None else s_in * scale
+    if b is not None and acc is not None:
+        b = fake_quant_bias(b, acc)
+    y = F.conv2d(x, wq.to(x.dtype), None if b is None else b.to(x.dtype), op["stride"], op["pad"])
+    return (F.relu(y) if op["relu"] else y), None if acc is None else acc.reshape(1, -1, 1, 1)
 
 
-def linear_forward(m: nn.Module, x: torch.Tensor) -> torch.Tensor:
-    return F.linear(x, fake_quant_weight(m.linear.weight).to(x.dtype), m.linear.bias.to(x.dtype))
+def linear_forward(m: nn.Module, x: torch.Tensor, s_in: float | None) -> tuple[torch.Tensor, torch.Tensor | None]:
+    """A fully connected op with fake-quantized weights and bias, and its
+    accumulator's unit `[1, C, 1, 1]`."""
+    wq, scale = fake_quant_weight(m.linear.weight)
+    acc = None if s_in is None else s_in * scale
+    b = m.linear.bias if acc is None else fake_quant_bias(m.linear.bias, acc)
+    y = F.linear(x, wq.to(x.dtype), b.to(x.dtype))
+    return y, None if acc is None else acc.reshape(1, -1, 1, 1)
+
+
+def affine_forward(bn: nn.BatchNorm2d, x: torch.Tensor, s_in: float | None) -> tuple[torch.Tensor, torch.Tensor | None]:
+    """`ptq`'s affine (pre-activation BatchNorm): a = γ/√(var+ε) and
+    t = β − μ·a in f32, the gain as ±127 times |a|/127 (exact) and t on
+    the accumulator grid s_in·|a|/127; and that unit `[1, C, 1, 1]`."""
+    a = bn.weight / torch.sqrt(bn.running_var + bn.eps)
+    t = (bn.bias - bn.running_mean * a).double()
+    if s_in is None:
+        return x * a.reshape(1, -1, 1, 1).to(x.dtype) + t.reshape(1, -1, 1, 1).to(x.dtype), None
+    acc = s_in * (a.double().abs().detach() / 127.0).clamp_min(1e-12)
+    t = fake_quant_bias(t, acc)
+    return x * a.reshape(1, -1, 1, 1).to(x.dtype) + t.reshape(1, -1, 1, 1).to(x.dtype), acc.reshape(1, -1, 1, 1)

@@ -65,6 +65,9 @@ class TrainConfig:
     qat_percentile: float = 99.9
     qat_momentum: float = 0.01
     qat_calibration_batches: int = 32
+    # How the simulated int8 rounds (`qat.QuantSim`): "tflite" as the blob
+    # does, "nearest" once (the first QAT cycles).
+    qat_rounding: str = "tflite"
     # Start QAT's ranges from a trained-ranges file instead of calibrating
     # them (with --qat-momentum 0 they then stay fixed).
     init_ranges: str | None = None
@@ -226,7 +229,7 @@ def run(cfg: TrainConfig, resume: bool = False, max_epochs_this_run: int | None 
     mean, std = normalization(train)
     net = RadarLocNet(desc).to(memory_format=torch.channels_last)
     if cfg.qat:
-        net.enable_qat(QuantSim(desc, cfg.qat_percentile, cfg.qat_momentum))
+        net.enable_qat(QuantSim(desc, cfg.qat_percentile, cfg.qat_momentum, rounding=cfg.qat_rounding))
     obj = Objective(net, GeometryAwareLoss(cfg.beta0, cfg.gamma0))
     opt = torch.optim.Adam(obj.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay)
     batches = Batches(train, cfg, mean, std, rank)
@@ -395,7 +398,13 @@ def parse(argv: list[str] | None = None) -> tuple[TrainConfig, bool]:
     a.add_argument("--schedule", choices=["cosine", "step"], default=d.schedule)
     a.add_argument("--geometric", action="store_true", help="L_total = L_gp + L_rp (default: L_gp only)")
     a.add_argument("--no-hemisphere", action="store_true", help="plain L1 on log q (no q/−q choice)")
-    a.add_argument("--fp32", action="store_true", help="no bf16 autocast")
+    a.add_argument("--fp32", action="store_true", help="no bf16 autocast (with --qat: the int8 simulation is then bit-exact)")
+    a.add_argument(
+        "--qat-rounding",
+        choices=["tflite", "nearest"],
+        default=d.qat_rounding,
+        help="with --qat: round as the blob does (TFLite's double rounding, int32 bias, rounded-mean pools) or to nearest once",
+    )
     ns = a.parse_args(argv)
     cfg = TrainConfig(
         graph=ns.graph,
@@ -411,6 +420,7 @@ def parse(argv: list[str] | None = None) -> tuple[TrainConfig, bool]:
         init=ns.init,
         qat=ns.qat,
         init_ranges=ns.init_ranges,
+        qat_rounding=ns.qat_rounding,
         **{f: getattr(ns, f) for f in INT_OPTIONS + FLOAT_OPTIONS},
     )
     return cfg, ns.resume

@@ -122,33 +122,33 @@ class ForwardConformance(unittest.TestCase):
 
     def test_shipped_blob_runs_the_trained_network(self):
         """The shipped blob (packed with its trained ranges) against the QAT
-        forward it was trained as, layer by layer (`layer_diff`): the same
-        input codes; on the first convolution, before any flip can grow, at
-        most one code of difference and on under 2 % of the codes (the two
-        requantization roundings), every layer compared. A scan of another
-        sequence is refused."""
+        forward it was trained as, layer by layer (`layer_diff`), on three
+        scans: with the blob's rounding simulated (`rounding="tflite"`) every
+        int8 code of every layer is the integer reference's, and the float
+        head outputs agree within 1e-4; rounding to nearest once misses
+        codes. A scan of another sequence is refused."""
         d = Fixture.get()
         models = ROOT / "fixtures" / "models"
         args = dict(graph=str(d / "MICRO.json"), weights=str(models / "micro.safetensors"), ranges=str(models / "micro.ranges.json"))
         desc, net, qs = layer_diff.qat_network(**args)
+        _, net_nearest, qs_nearest = layer_diff.qat_network(**args, rounding="nearest")
         seq = load_sequence(d / "inputs", SEQS[1])
         with tempfile.TemporaryDirectory() as t:
-            k = 3
-            dump = Path(t) / "dump"
-            scan = ROOT / "fixtures" / "sim" / SEQS[1] / "radar" / f"{seq.timestamps[k]}.png"
-            radarloc("run-reference", "--model", str(models / "micro.rlm"), "--scan", str(scan), "--dump", str(dump))
-            self.assertEqual(layer_diff.find_scan(seq.images, dump), k)
-            rows = layer_diff.compare(desc, qs, layer_diff.qat_layers(net, qs, seq.images[k]), dump)
-            self.assertEqual(len(rows), len(desc["ops"]))
-            self.assertEqual((rows[0].kind, rows[0].differ), ("quantize", 0.0))
-            first = next(r for r in rows if r.kind == "conv")
-            print(f"first conv {first.name}: {100 * first.differ:.2f} % of codes differ, max {first.max_lsb} LSB")
-            self.assertLessEqual(first.max_lsb, 1)
-            self.assertLess(first.differ, 0.02)
-            # The head outputs are compared as floats, and are close.
-            heads = [r for r in rows if r.differ is None]
-            self.assertEqual(len(heads), 2)
-            self.assertTrue(all(r.max_abs < 0.1 for r in heads), heads)
+            for k in (0, 3, len(seq) - 1):
+                dump = Path(t) / f"dump-{k}"
+                scan = ROOT / "fixtures" / "sim" / SEQS[1] / "radar" / f"{seq.timestamps[k]}.png"
+                radarloc("run-reference", "--model", str(models / "micro.rlm"), "--scan", str(scan), "--dump", str(dump))
+                self.assertEqual(layer_diff.find_scan(seq.images, dump), k)
+                rows = layer_diff.compare(desc, qs, layer_diff.qat_layers(net, qs, seq.images[k]), dump)
+                self.assertEqual(len(rows), len(desc["ops"]))
+                codes = [r for r in rows if r.differ is not None]
+                self.assertEqual(len(codes), sum(qs.int8[op["output"]["buffer"]] for op in desc["ops"]))
+                self.assertEqual([(r.name, r.max_lsb) for r in codes if r.differ > 0], [])
+                heads = [r for r in rows if r.differ is None]
+                self.assertEqual(len(heads), 2)
+                self.assertTrue(all(r.max_abs < 1e-4 for r in heads), heads)
+                nearest = layer_diff.compare(desc, qs_nearest, layer_diff.qat_layers(net_nearest, qs_nearest, seq.images[k]), dump)
+                self.assertGreater(sum(r.differ > 0 for r in nearest if r.differ is not None), 0)
             with self.assertRaises(ValueError):
                 layer_diff.find_scan(load_sequence(d / "inputs", SEQS[0]).images, dump)
 
@@ -271,7 +271,9 @@ class QuantizationAware(unittest.TestCase):
                 if op["bn"]:
                     ref = m.bn(ref)
                 w, b = qat.folded_conv(m.conv, m.bn if op["bn"] else None, op["broadcast"])
-                got = torch.nn.functional.conv2d(xi, w, b, op["stride"], op["pad"])
+                # Folded in f64, as `pack` folds.
+                self.assertEqual(w.dtype, torch.float64)
+                got = torch.nn.functional.conv2d(xi.double(), w, b, op["stride"], op["pad"]).float()
             self.assertLess((got - ref).abs().max().item(), 1e-4 * (1 + ref.abs().max().item()), op["name"])
             checked += 1
         self.assertGreater(checked, 20)
@@ -288,8 +290,8 @@ class QuantizationAware(unittest.TestCase):
         seen: dict[int, int] = {}
         original = qs.activation
 
-        def check(buffer: int, y: torch.Tensor) -> torch.Tensor:
-            out = original(buffer, y)
+        def check(buffer: int, y: torch.Tensor, **kw) -> torch.Tensor:
+            out = original(buffer, y, **kw)
             if qs.int8[buffer]:
                 g = qs.group[buffer]
                 scale, zp = qs.fixed.get(g) or qat.quant_params(float(qs.lo[g]), float(qs.hi[g]))
