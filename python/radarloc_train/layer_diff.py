@@ -10,14 +10,15 @@ The scan is found in the sequence's exported inputs by the dumped input
 image itself (`000_input.bin`), so the two sides cannot be given different
 scans. For every int8 layer: the share of int8 codes that differ, the
 largest difference (LSB) and the mean signed one; for the float head
-outputs the largest absolute difference. QAT simulates the int8 grid in
-real arithmetic; the blob requantizes as TFLite does (a Q31 multiplier,
-then a rounding shift: two roundings) with an int32 bias, so a few codes
-sitting within about 1 % of an LSB of a rounding tie land one code higher
-in int8. Where a later op multiplies its input's LSB (DenseNet's
-pre-activation BatchNorm on a concatenation: a channel with a small range
-is stretched to the output's), such one-code flips grow, and this table
-shows where.
+outputs the largest absolute difference.
+
+With the blob's rounding simulated (`--rounding tflite`, the default) every
+code of every layer is the integer reference's (the test suite checks it on
+the shipped model); `--rounding nearest` shows what rounding to nearest
+once misses: TFLite's two roundings lift about 1.5 % of codes by one, and
+DenseNet's pre-activation BatchNorm on a concatenation (gains up to ×14
+in MICRO) stretches such flips, up to 0.9 m and 0.4° per scan on the
+shipped model.
 """
 
 from __future__ import annotations

@@ -17,20 +17,21 @@ What is simulated, as `pack` will quantize it:
 - fixed quantizations: the input (1/255, −128) and the sigmoid's output
   (1/256, −128); the head outputs stay float (int32 dequantized).
 
-Rounding (`rounding="tflite"`, the default) is the blob's own: every
-requantizing op (convolution, affine, fully connected, upsample, mean,
-mul) rounds as TFLite's `MultiplyByQuantizedMultiplier` does — first to
-2^-shift of an output LSB (`SaturatingRoundingDoublingHighMul`), then by
-the shift, both half away from zero — with the int32 bias (the
-accumulator recovered from the fp32 output where it is exact), and the
-average pools take the rounded mean of the codes. Round to nearest once
-(`rounding="nearest"`, what the first QAT cycles trained with) misses
-that double rounding lifts about 1.5 % of codes by one (values within
-2^-(shift+1) LSB below a tie), a bias of about +1/64 LSB per op that
-DenseNet's pre-activation BatchNorm then stretches (gains up to ×14 in
-MICRO): on the shipped model the int8 network was then 0.9 m and 0.4° away
-from its QAT forward per scan (`layer_diff`). The add of the ResNet
-variant keeps round to nearest.
+Rounding (`rounding="tflite"`, the default) is the blob's own, so that
+the QAT forward in fp32 is bit-exact with the integer reference (and the
+core, and the firmware) on every int8 code: every requantizing op
+(convolution, affine, fully connected, upsample, mean, mul) recovers its
+int32 accumulator (the bias on its grid, `fake_quant_bias`) and rounds it
+as TFLite's `MultiplyByQuantizedMultiplier` does (a Q31 multiplier, then a
+rounding shift: two roundings, half away from zero, in int64); the average
+pools take the rounded mean of the codes; group scales are f32, as the
+blob stores them; BatchNorm is folded in `pack`'s arithmetic (`bn_affine`,
+f64 fold). Under bf16 autocast the accumulators are not exact and the
+same rounding is applied to the real values. `rounding="nearest"` rounds
+to nearest once, as the first QAT cycles trained: about 1.5 % of codes
+then land one lower than the blob's, and DenseNet's pre-activation
+BatchNorm stretches such flips (`layer_diff`). The ResNet variant's add
+keeps round to nearest.
 
 Gradients pass straight through the rounding (zero outside the clamp), as
 `torch.fake_quantize_*` define them. The trainer writes the tracked ranges
@@ -272,6 +273,19 @@ class QuantSim(nn.Module):
         self._pending = {}
 
 
+def bn_affine(bn: nn.BatchNorm2d) -> tuple[torch.Tensor, torch.Tensor]:
+    """BatchNorm (running statistics) as the per-channel a = γ/√(var+ε),
+    t = β − μ·a of `FloatModel::bn_affine`, f32 and correctly rounded at
+    every step as Rust computes them (each step in f64, then rounded to
+    f32: exact for +, ×, ÷, √; torch's vectorized f32 √/÷ can be one ulp
+    off, which moves a multiplier)."""
+    var = (bn.running_var.double() + float(np.float32(bn.eps))).float()
+    std = torch.sqrt(var.double()).float()
+    a = (bn.weight.double() / std.double()).float()
+    t = (bn.bias.double() - (bn.running_mean.double() * a.double()).float().double()).float()
+    return a, t
+
+
 def folded_conv(conv: nn.Conv2d, bn: nn.BatchNorm2d | None, broadcast: int) -> tuple[torch.Tensor, torch.Tensor | None]:
     """The weight and bias `pack` quantizes, in its arithmetic: BatchNorm
     (running statistics) as a = γ/√(var+ε) and t = β − μ·a in f32, folded
@@ -279,8 +293,7 @@ def folded_conv(conv: nn.Conv2d, bn: nn.BatchNorm2d | None, broadcast: int) -> t
     w = conv.weight.double()
     b = None if conv.bias is None else conv.bias.double()
     if bn is not None:
-        a = bn.weight / torch.sqrt(bn.running_var + bn.eps)
-        t = bn.bias - bn.running_mean * a
+        a, t = bn_affine(bn)
         w = w * a.double().reshape(-1, 1, 1, 1)
         b = (b * a.double() if b is not None else 0.0) + t.double()
     if broadcast > 1:
@@ -326,8 +339,8 @@ def affine_forward(bn: nn.BatchNorm2d, x: torch.Tensor, s_in: float | None) -> t
     """`ptq`'s affine (pre-activation BatchNorm): a = γ/√(var+ε) and
     t = β − μ·a in f32, the gain as ±127 times |a|/127 (exact) and t on
     the accumulator grid s_in·|a|/127; and that unit `[1, C, 1, 1]`."""
-    a = bn.weight / torch.sqrt(bn.running_var + bn.eps)
-    t = (bn.bias - bn.running_mean * a).double()
+    a, t = bn_affine(bn)
+    t = t.double()
     if s_in is None:
         return x * a.reshape(1, -1, 1, 1).to(x.dtype) + t.reshape(1, -1, 1, 1).to(x.dtype), None
     acc = s_in * (a.double().abs().detach() / 127.0).clamp_min(1e-12)

@@ -122,8 +122,8 @@ class ForwardConformance(unittest.TestCase):
 
     def test_shipped_blob_runs_the_trained_network(self):
         """The shipped blob (packed with its trained ranges) against the QAT
-        forward it was trained as, layer by layer (`layer_diff`), on three
-        scans: with the blob's rounding simulated (`rounding="tflite"`) every
+        forward it was trained as, layer by layer (`layer_diff`), on every
+        scan of a fixture sequence: with the blob's rounding simulated (`rounding="tflite"`) every
         int8 code of every layer is the integer reference's, and the float
         head outputs agree within 1e-4; rounding to nearest once misses
         codes. A scan of another sequence is refused."""
@@ -134,7 +134,8 @@ class ForwardConformance(unittest.TestCase):
         _, net_nearest, qs_nearest = layer_diff.qat_network(**args, rounding="nearest")
         seq = load_sequence(d / "inputs", SEQS[1])
         with tempfile.TemporaryDirectory() as t:
-            for k in (0, 3, len(seq) - 1):
+            self.assertGreaterEqual(len(seq), 3)
+            for k in range(len(seq)):
                 dump = Path(t) / f"dump-{k}"
                 scan = ROOT / "fixtures" / "sim" / SEQS[1] / "radar" / f"{seq.timestamps[k]}.png"
                 radarloc("run-reference", "--model", str(models / "micro.rlm"), "--scan", str(scan), "--dump", str(dump))
