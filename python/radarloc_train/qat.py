@@ -67,8 +67,10 @@ def quant_params(lo: float, hi: float) -> tuple[float, int]:
     stored as f32."""
     lo, hi = min(lo, 0.0), max(hi, 0.0)
     scale = (hi - lo) / 255.0 if hi > lo else 1.0 / 255.0
-    zp = int(max(-128.0, min(127.0, math.floor(abs(-128.0 - lo / scale) + 0.5) * math.copysign(1.0, -128.0 - lo / scale))))
-    return f32(scale), zp
+    z = -128.0 - lo / scale
+    # Half away from zero, as `round_half_away` (Rust's `f64::round`).
+    zp = math.copysign(math.floor(abs(z) + 0.5), z)
+    return f32(scale), int(max(-128.0, min(127.0, zp)))
 
 
 def fake_quant_weight(w: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
