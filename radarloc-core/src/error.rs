@@ -76,6 +76,9 @@ pub enum Error {
     /// A graph is inconsistent: a view outside its buffer, an op reading
     /// its own output, a buffer outside the arena, or capacities too small.
     InvalidGraph,
+    /// [`Interpreter::run_staged`](crate::interpreter::Interpreter::run_staged)
+    /// was called with no turn staged since the last run.
+    NothingStaged,
     /// The activation arena handed to the interpreter is too small.
     ArenaTooSmall {
         /// Bytes the plan needs.
@@ -282,6 +285,7 @@ impl fmt::Display for Error {
             }
             Error::OperandShape => f.write_str("kernel operands do not match their dims"),
             Error::InvalidGraph => f.write_str("inconsistent layer graph"),
+            Error::NothingStaged => f.write_str("no turn staged since the last run"),
             Error::ArenaTooSmall { needed, actual } => {
                 write!(f, "arena of {actual} bytes, the plan needs {needed}")
             }

@@ -6,7 +6,9 @@
 use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
-use radarloc_core::polar::{polar_to_cartesian, stream_row_buffer_len, StreamingConverter};
+use radarloc_core::polar::{
+    polar_to_cartesian, stream_image_buffer_len, stream_row_buffer_len, StreamingConverter,
+};
 use radarloc_core::{CartesianGrid, ScanGeometry};
 use radarloc_host::dataset::oxford::Sequence;
 use radarloc_host::frontend::lut_for;
@@ -39,7 +41,7 @@ fn bench_polar(c: &mut Criterion) {
             b.iter(|| polar_to_cartesian(&lut, black_box(&scan.polar()), true, &mut out))
         });
         let mut rows = vec![0u8; stream_row_buffer_len(lut.geometry())];
-        let mut image = vec![0u8; grid.pixels()];
+        let mut image = vec![0u8; stream_image_buffer_len(&grid)];
         let Ok(mut conv) = StreamingConverter::new(lut, true, &mut rows, &mut image) else {
             panic!("buffers")
         };

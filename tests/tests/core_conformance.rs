@@ -64,7 +64,7 @@ fn image_scan_and_pushed_rows_give_the_same_pose() {
     let mut arena = vec![0i8; MICRO_ARENA_BYTES];
     let mut net = Interpreter::new(Model::micro(&blob).unwrap(), &mut arena).unwrap();
     let mut rows = vec![0u8; stream_row_buffer_len(&ScanGeometry::CTS350X)];
-    let mut image = vec![0u8; MICRO.input.pixels()];
+    let mut image = vec![0u8; 2 * MICRO.input.pixels()];
     let mut conv = StreamingConverter::new(lut, true, &mut rows, &mut image).unwrap();
     for (scan, input) in fixture_scans().iter().zip(&images) {
         let from_image = net.run_image(input).unwrap();

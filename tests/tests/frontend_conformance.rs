@@ -86,7 +86,7 @@ fn streaming_equals_whole_scan_on_fixtures() {
         let lut = lut_for(*scans[0].geometry(), grid).unwrap();
         for crossover in [false, true] {
             let mut rows = vec![0; stream_row_buffer_len(lut.geometry())];
-            let mut image = vec![0; grid.pixels()];
+            let mut image = vec![0; 2 * grid.pixels()];
             let mut conv = StreamingConverter::new(lut, crossover, &mut rows, &mut image).unwrap();
             for scan in &scans {
                 let whole = convert(&lut, scan, crossover).unwrap();

@@ -54,7 +54,7 @@ proptest! {
         let mut whole = vec![0; grid.pixels()];
         polar_to_cartesian(&lut, &PolarScan::new_checked(scan.raw(), g).unwrap(), crossover, &mut whole).unwrap();
         let mut rows = vec![0; stream_row_buffer_len(&g)];
-        let mut image = vec![0; grid.pixels()];
+        let mut image = vec![0; 2 * grid.pixels()];
         let mut conv = StreamingConverter::new(lut, crossover, &mut rows, &mut image).unwrap();
         for row in scan.rows() {
             conv.push(row).unwrap();

@@ -150,6 +150,8 @@ pub struct Interpreter<'g, 'b, 'a> {
     arena: &'a mut [i8],
     p_norm: [f32; 3],
     log_q: [f32; 3],
+    /// The input buffer holds a turn [`Self::stage_turn`] took.
+    staged: bool,
 }
 
 impl<'g, 'b, 'a> Interpreter<'g, 'b, 'a> {
@@ -169,6 +171,7 @@ impl<'g, 'b, 'a> Interpreter<'g, 'b, 'a> {
             arena,
             p_norm: [0.0; 3],
             log_q: [0.0; 3],
+            staged: false,
         })
     }
 
@@ -242,6 +245,42 @@ impl<'g, 'b, 'a> Interpreter<'g, 'b, 'a> {
             Progress::Pending { .. } => Ok(None),
             Progress::Complete => self.run(Source::Image(conv.image()), hook).map(Some),
         }
+    }
+
+    /// Takes the last complete turn out of `conv` into the network's input
+    /// buffer (one image copy; `None` when no turn is waiting), for
+    /// [`Self::run_staged`]. With rows pushed from an interrupt, call this
+    /// inside a critical section and [`Self::run_staged`] outside it: the
+    /// copy is all the interrupt must not preempt.
+    pub fn stage_turn(
+        &mut self,
+        conv: &mut StreamingConverter<'_, '_>,
+    ) -> Result<Option<TurnReport>, Error> {
+        self.check_lut(conv.lut())?;
+        let range = self.input_range()?;
+        let input = self.arena.get_mut(range).ok_or(Error::InvalidGraph)?;
+        let taken = conv.take_turn(bytemuck::cast_slice_mut(input))?;
+        if taken.is_some() {
+            self.staged = true;
+        }
+        Ok(taken)
+    }
+
+    /// Runs the turn [`Self::stage_turn`] took; [`Error::NothingStaged`]
+    /// if it took none since the last run.
+    pub fn run_staged(&mut self) -> Result<Pose, Error> {
+        self.run_staged_with(|_, _, _| {})
+    }
+
+    /// [`Self::run_staged`] with a per-layer hook.
+    pub fn run_staged_with<H>(&mut self, hook: H) -> Result<Pose, Error>
+    where
+        H: FnMut(usize, &Op, LayerOutput<'_>),
+    {
+        if !core::mem::take(&mut self.staged) {
+            return Err(Error::NothingStaged);
+        }
+        self.run(Source::InPlace, hook)
     }
 
     fn check_lut(&self, lut: &PolarLut<'_>) -> Result<(), Error> {

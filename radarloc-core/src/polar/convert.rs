@@ -40,7 +40,7 @@ pub fn polar_to_cartesian(
     }
     let mut report = TurnReport::default();
     for (k, row) in (0u16..).zip(scan.rows()) {
-        report.record(k, &row, lut.geometry());
+        report.record(k, k == 0, &row, lut.geometry());
     }
     Ok(report)
 }

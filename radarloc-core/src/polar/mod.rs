@@ -8,11 +8,13 @@
 //! - [`builtin`]: tables generated at compile time for the grids the
 //!   presets use.
 //! - [`polar_to_cartesian`]: a whole scan at once.
-//! - [`StreamingConverter`]: one azimuth row at a time, same bits.
+//! - [`StreamingConverter`]: one azimuth row at a time, placed by its
+//!   encoder angle, double-buffered; the same bits on a clean turn.
 
 pub mod builtin;
 mod convert;
 pub mod lut;
+mod placement;
 mod report;
 mod rows;
 mod sample;
@@ -23,7 +25,10 @@ pub use convert::polar_to_cartesian;
 pub use lut::{LutEntry, PolarLut, COORD_FRAC_BITS, MAX_LUT_EXCEPTIONS};
 pub use report::{RowSet, TurnReport};
 pub use rows::{AzimuthRow, PolarScan, VALID_FLAG};
-pub use stream::{stream_row_buffer_len, Progress, StreamingConverter};
+pub use placement::{slot_of, MAX_FILL, REORDER_WINDOW};
+pub use stream::{
+    stream_image_buffer_len, stream_row_buffer_len, IngestCounters, Progress, StreamingConverter,
+};
 
 #[cfg(test)]
 mod tests;

@@ -50,52 +50,71 @@ impl Default for RowSet {
     }
 }
 
-/// Per-turn findings. The rows are still resampled at the nominal geometry
-/// the lookup table was built for; a caller that cannot accept that checks
+/// Per-turn findings. The rows are resampled at the nominal geometry the
+/// lookup table was built for, each at the slot its encoder angle names; a
+/// caller that cannot accept a repaired or off-nominal turn checks
 /// [`TurnReport::is_nominal`] and drops the scan.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub struct TurnReport {
-    /// Rows received.
+    /// Rows placed (received and kept).
     pub rows: u16,
-    /// Rows whose encoder angle is not the nominal `first + step·k`.
+    /// Rows whose encoder angle is not exactly their slot's nominal
+    /// `first + step·k` (jitter within half a step; whole-scan conversion:
+    /// any angle other than row `k`'s).
     pub encoder_mismatch: RowSet,
     /// Rows whose valid flag is not 255 (not measured).
     pub invalid: RowSet,
     /// Rows whose timestamp is earlier than the previous row's.
     pub time_regression: RowSet,
-    /// Timestamp of row 0, µs.
+    /// Slots no row arrived for, filled by the fill rule (streaming only).
+    pub filled: RowSet,
+    /// Rows dropped as duplicates or late (streaming only; one that arrives
+    /// after its turn was published is counted in
+    /// [`IngestCounters::rows_dropped`](super::IngestCounters) only).
+    pub dropped: u16,
+    /// Rows dropped because their encoder angle matched no slot
+    /// (streaming only).
+    pub unmatched: u16,
+    /// Which published turn this is, from 1 (streaming; 0 for whole scans).
+    pub sequence: u32,
+    /// Timestamp of the turn's first row, µs.
     pub first_timestamp_us: i64,
     /// Timestamp of the last row received, µs.
     pub last_timestamp_us: i64,
 }
 
 impl TurnReport {
-    /// Whether every row matched the nominal geometry, was valid and in time order.
+    /// Whether every row arrived once, valid, in time order, at its nominal
+    /// encoder angle.
     pub fn is_nominal(&self) -> bool {
         self.encoder_mismatch.is_empty()
             && self.invalid.is_empty()
             && self.time_regression.is_empty()
+            && self.filled.is_empty()
+            && self.dropped == 0
+            && self.unmatched == 0
     }
 
-    /// Records row `index` of the turn.
+    /// Records a row placed at `slot`; `first`: the turn's first row.
     pub(crate) fn record(
         &mut self,
-        index: u16,
+        slot: u16,
+        first: bool,
         row: &super::AzimuthRow<'_>,
         geometry: &ScanGeometry,
     ) {
-        if u32::from(row.encoder) != geometry.nominal_encoder(index) {
-            self.encoder_mismatch.insert(index);
+        if u32::from(row.encoder) != geometry.nominal_encoder(slot) {
+            self.encoder_mismatch.insert(slot);
         }
         if !row.valid {
-            self.invalid.insert(index);
+            self.invalid.insert(slot);
         }
-        if index == 0 {
+        if first {
             self.first_timestamp_us = row.timestamp_us;
         } else if row.timestamp_us < self.last_timestamp_us {
-            self.time_regression.insert(index);
+            self.time_regression.insert(slot);
         }
         self.last_timestamp_us = row.timestamp_us;
-        self.rows = index.saturating_add(1);
+        self.rows = self.rows.saturating_add(1);
     }
 }

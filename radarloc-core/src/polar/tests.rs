@@ -42,13 +42,18 @@ fn whole(lut: &PolarLut<'_>, data: &[u8], crossover: bool) -> (Vec<u8>, TurnRepo
 fn streamed(lut: &PolarLut<'_>, data: &[u8], crossover: bool) -> (Vec<u8>, TurnReport) {
     let g = *lut.geometry();
     let mut rows = vec![0; stream_row_buffer_len(&g)];
-    let mut out = vec![0xAA; lut.grid().pixels()];
+    let mut out = vec![0xAA; stream_image_buffer_len(lut.grid())];
     let mut conv = StreamingConverter::new(*lut, crossover, &mut rows, &mut out).unwrap();
     for (k, raw) in data.chunks(g.row_bytes()).enumerate() {
         let p = conv.push_raw(raw).unwrap();
         assert_eq!(p == Progress::Complete, k + 1 == usize::from(g.azimuths));
     }
-    let report = *conv.report();
+    // The whole-scan report has no sequence number; the stream's first turn is 1.
+    let report = TurnReport {
+        sequence: 0,
+        ..*conv.report()
+    };
+    assert_eq!(conv.report().sequence, 1);
     (conv.image().to_vec(), report)
 }
 
@@ -204,7 +209,7 @@ fn small_geometries_and_second_turns_stream_identically() {
         for crossover in [false, true] {
             let (a, _) = whole(&lut, &data, crossover);
             let mut rows = vec![0; stream_row_buffer_len(&g)];
-            let mut out = vec![0; grid.pixels()];
+            let mut out = vec![0; stream_image_buffer_len(&grid)];
             let mut conv = StreamingConverter::new(lut, crossover, &mut rows, &mut out).unwrap();
             // Two turns: the second must not inherit anything from the first.
             for _ in 0..2 {
@@ -222,7 +227,9 @@ fn off_nominal_rows_are_reported() {
     let g = ScanGeometry::CTS350X;
     let mut data = scan_bytes(&g, 11);
     let row = |k: usize| k * g.row_bytes();
-    data[row(5) + 8..row(5) + 10].copy_from_slice(&999u16.to_le_bytes());
+    // Jitter within half a step: still row 5, reported.
+    let jittered = g.nominal_encoder(5) as u16 + 3;
+    data[row(5) + 8..row(5) + 10].copy_from_slice(&jittered.to_le_bytes());
     data[row(9) + 10] = 0;
     data[row(20)..row(20) + 8].copy_from_slice(&0i64.to_le_bytes());
     let lut = builtin::GRID_128_1_0;
@@ -256,7 +263,7 @@ fn bad_buffers_and_geometries_are_typed_errors() {
         }
     );
     let mut rows = vec![0; 3];
-    let mut out = vec![0; 128 * 128];
+    let mut out = vec![0; 2 * 128 * 128];
     assert!(matches!(
         StreamingConverter::new(lut, false, &mut rows, &mut out),
         Err(Error::BufferLength { .. })

@@ -98,7 +98,7 @@ pub fn run(data: &[u8]) -> Outcome {
     let lut = builtin::GRID_64_1_5;
     let g = *lut.geometry();
     let mut rows = vec![0; radarloc_core::polar::stream_row_buffer_len(&g)];
-    let mut image = vec![0; lut.grid().pixels()];
+    let mut image = vec![0; radarloc_core::polar::stream_image_buffer_len(lut.grid())];
     let mut conv = StreamingConverter::new(lut, true, &mut rows, &mut image)
         .expect("buffers sized for the grid");
     let mut ops = Ops::new(data);

@@ -13,7 +13,9 @@
 use std::path::{Path, PathBuf};
 
 use radarloc_core::interpreter::{Interpreter, Model, COMPILED_PRESETS};
-use radarloc_core::polar::{stream_row_buffer_len, PolarLut, StreamingConverter};
+use radarloc_core::polar::{
+    stream_image_buffer_len, stream_row_buffer_len, PolarLut, StreamingConverter,
+};
 use radarloc_core::{Pose, ScanGeometry, ROW_META_BYTES};
 
 use crate::dataset::oxford::RadarScan;
@@ -141,7 +143,7 @@ fn core_vectors(
     let mut arena = vec![0i8; model.arena_bytes()];
     let mut net = Interpreter::new(model, &mut arena)?;
     let mut rows = vec![0u8; stream_row_buffer_len(lut.geometry())];
-    let mut image = vec![0u8; lut.grid().pixels()];
+    let mut image = vec![0u8; stream_image_buffer_len(lut.grid())];
     let mut conv = StreamingConverter::new(lut, true, &mut rows, &mut image)?;
     let mut layers = Vec::new();
     let mut pose = None;
