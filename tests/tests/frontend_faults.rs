@@ -215,17 +215,8 @@ proptest! {
                 })
                 .count();
             prop_assert_eq!(usize::from(report.dropped), dropped);
-            // A stray angle counts in the turn in progress when it arrives:
-            // one just before row 0 belongs to the turn before if that
-            // turn's last row was lost (it has not ended yet).
-            let ended = |t: usize| turns[t][399] != Fate::Lost;
-            let mut strays = fates.iter().skip(1).filter(|f| **f == Fate::StrayBefore).count();
-            if fates[0] == Fate::StrayBefore && (*t == 0 || ended(*t - 1)) {
-                strays += 1;
-            }
-            if *t + 1 < turns.len() && turns[*t + 1][0] == Fate::StrayBefore && !ended(*t) {
-                strays += 1;
-            }
+            // A stray angle counts in the turn of the row after it.
+            let strays = fates.iter().filter(|f| **f == Fate::StrayBefore).count();
             prop_assert_eq!(usize::from(report.unmatched), strays);
             let jittered: Vec<u16> = (0..400u16)
                 .filter(|&k| matches!(fates[usize::from(k)], Fate::Jitter(_)))
@@ -305,3 +296,4 @@ fn an_unread_turn_is_overwritten_whole_and_counted() {
     assert!(conv.push(row).is_err());
     assert_eq!(conv.counters().rows, 1200);
 }
+

@@ -72,8 +72,8 @@ pub struct TurnReport {
     /// after its turn was published is counted in
     /// [`IngestCounters::rows_dropped`](super::IngestCounters) only).
     pub dropped: u16,
-    /// Rows dropped because their encoder angle matched no slot
-    /// (streaming only).
+    /// Rows dropped because their encoder angle matched no slot, counted
+    /// in the turn of the next row placed (streaming only).
     pub unmatched: u16,
     /// Which published turn this is, from 1 (streaming; 0 for whole scans).
     pub sequence: u32,

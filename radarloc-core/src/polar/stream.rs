@@ -141,8 +141,8 @@ pub struct StreamingConverter<'l, 'b> {
     deferred: [usize; 8],
     /// The turn in progress.
     building: TurnReport,
-    /// Rows with unmatched angles since the last turn ended.
-    unmatched_between: u16,
+    /// Rows with unmatched angles since the last row placed.
+    unmatched_pending: u16,
     /// The turn in the front image.
     front: TurnReport,
     counters: IngestCounters,
@@ -193,7 +193,7 @@ impl<'l, 'b> StreamingConverter<'l, 'b> {
             cursor: [0; 8],
             deferred: [0; 8],
             building: TurnReport::default(),
-            unmatched_between: 0,
+            unmatched_pending: 0,
             front: TurnReport::default(),
             counters: IngestCounters::default(),
             bins_read,
@@ -287,13 +287,9 @@ impl<'l, 'b> StreamingConverter<'l, 'b> {
         c.rows = c.rows.wrapping_add(1);
         let Some(slot) = slot_of(&geometry, row.encoder) else {
             c.rows_unmatched = c.rows_unmatched.wrapping_add(1);
-            // Between turns, a stray angle is counted in the next turn.
-            let into = if self.ended || self.last.is_none() {
-                &mut self.unmatched_between
-            } else {
-                &mut self.building.unmatched
-            };
-            *into = into.saturating_add(1);
+            // Counted in the turn of the next row placed (the turn it was
+            // captured in, whichever side of a wrap it came).
+            self.unmatched_pending = self.unmatched_pending.saturating_add(1);
             return Ok(self.pending());
         };
         let before = self.counters.turns_published;
@@ -351,10 +347,7 @@ impl<'l, 'b> StreamingConverter<'l, 'b> {
         }
         self.cursor = [0; 8];
         self.deferred = [0; 8];
-        self.building = TurnReport {
-            unmatched: core::mem::take(&mut self.unmatched_between),
-            ..TurnReport::default()
-        };
+        self.building = TurnReport::default();
         self.torn = false;
         self.ended = false;
         self.last = None;
@@ -394,6 +387,8 @@ impl<'l, 'b> StreamingConverter<'l, 'b> {
     fn place(&mut self, slot: u16, row: AzimuthRow<'_>) {
         let first = self.building.rows == 0;
         self.building.record(slot, first, &row, self.lut.geometry());
+        let strays = core::mem::take(&mut self.unmatched_pending);
+        self.building.unmatched = self.building.unmatched.saturating_add(strays);
         if !self.torn {
             self.convert(slot, Some(row.power));
             self.keep(row.power, slot == 0);
