@@ -48,8 +48,8 @@
 #define RADARLOC_MICRO_ARENA_BYTES 106496
 
 // Bytes of the work buffer a MICRO context needs: two rows of range bins
-// and the 64×64 Cartesian image.
-#define RADARLOC_MICRO_WORK_BYTES 11632
+// and two 64×64 Cartesian images (the one being written, the last complete).
+#define RADARLOC_MICRO_WORK_BYTES 15728
 
 // Bytes of one raw azimuth row (Navtech CTS350-X, Oxford layout): i64 LE
 // timestamp µs, u16 LE encoder angle, u8 valid flag (255), 3768 power bytes.
@@ -68,6 +68,10 @@ typedef enum {
   RADARLOC_OK = 0,
   // The row completed a turn: a new pose is ready.
   RADARLOC_POSE_READY = 1,
+  // The row completed a turn: call `radarloc_take_turn` from the task.
+  RADARLOC_TURN_READY = 2,
+  // No complete turn is waiting (nothing was staged).
+  RADARLOC_NO_TURN = 3,
   // A pointer argument was NULL.
   RADARLOC_ERROR_NULL = -1,
   // The arena or the work buffer is smaller than required.
@@ -94,6 +98,8 @@ typedef enum {
   // The blob carries no calibrated fix noise (`radarloc pack
   // --fix-noise-data`): fill the configuration by hand.
   RADARLOC_ERROR_NOT_CALIBRATED = -11,
+  // `radarloc_run_staged` with no turn staged since the last run.
+  RADARLOC_ERROR_NOTHING_STAGED = -12,
 } radarloc_status;
 
 // Storage for one localizer (declare it statically); its contents are private.
@@ -114,6 +120,15 @@ typedef struct {
   // Whether the turn was nominal: every row once, valid, with its
   // expected encoder angle, in order.
   bool nominal_turn;
+  // Which turn this is: 1 for the first published since init (gaps in
+  // the sequence are turns dropped unread, see `radarloc_ingest_stats`).
+  uint32_t turn_sequence;
+  // Slots of the turn no row arrived for, filled from a neighbour.
+  uint16_t rows_filled;
+  // Rows of the turn dropped as duplicates or late.
+  uint16_t rows_dropped;
+  // Rows of the turn whose encoder angle matched no slot.
+  uint16_t rows_unmatched;
   // Translation relative to `origin`, metres, at full precision (a
   // northing in `translation`'s f32 moves in 0.5 m steps; this does not).
   float local[3];
@@ -121,6 +136,26 @@ typedef struct {
   // mean translation), metres.
   float origin[3];
 } radarloc_pose;
+
+// Ingest counts since init (`radarloc_core::polar::IngestCounters`).
+typedef struct {
+  // Rows pushed.
+  uint32_t rows;
+  // Turns completed and published.
+  uint32_t turns_published;
+  // Published turns staged by `radarloc_take_turn` (or `radarloc_push_row`).
+  uint32_t turns_taken;
+  // Published turns replaced by a newer one before they were taken.
+  uint32_t turns_overwritten;
+  // Turns dropped for more than 4 missing rows in a run.
+  uint32_t turns_torn;
+  // Missing slots filled.
+  uint32_t slots_filled;
+  // Rows dropped as duplicates or late.
+  uint32_t rows_dropped;
+  // Rows whose encoder angle matched no slot.
+  uint32_t rows_unmatched;
+} radarloc_ingest_stats;
 
 // The filter's parameters (see `radarloc_core::filter::FilterConfig`).
 typedef struct {
@@ -218,12 +253,59 @@ radarloc_status radarloc_init(radarloc_context *ctx,
                               uint8_t *work,
                               size_t work_len);
 
-// Pushes the next raw azimuth row (`RADARLOC_ROW_BYTES` bytes). Returns
-// `RADARLOC_POSE_READY` when the row completed a turn (the pose is then
-// computed: conversion is streamed, inference runs in this call).
+// Ingests one raw azimuth row (`RADARLOC_ROW_BYTES` bytes), placed by its
+// encoder angle. Safe to call from an interrupt handler: bounded cost
+// (at most `2·MAX_FILL + 1` = 9 slots converted and one image cleared),
+// no network, no blocking. Returns `RADARLOC_TURN_READY` when the row
+// completed a turn, `RADARLOC_OK` otherwise (also for a row that was
+// dropped as a duplicate, late, or with an angle between slots: see
+// `radarloc_get_ingest_stats`).
 //
 // # Safety
-// `ctx` as for `radarloc_micro_init`; `row` points to `row_len` readable bytes.
+// `ctx` as for `radarloc_micro_init`; `row` points to `row_len` readable
+// bytes. Not re-entrant: one row path per context, and
+// `radarloc_take_turn` / `radarloc_reset` must not preempt it (call them
+// with this interrupt masked).
+radarloc_status radarloc_ingest_row(radarloc_context *ctx, const uint8_t *row, size_t row_len);
+
+// Stages the newest complete turn for [`radarloc_run_staged`]: copies its
+// image into the network's input (one image; each turn once). Returns
+// `RADARLOC_OK` when a turn was staged, `RADARLOC_NO_TURN` when none is
+// waiting.
+//
+// # Safety
+// `ctx` as for `radarloc_micro_init`. Call it from the task **with the
+// row interrupt masked** (it reads the converter that interrupt writes),
+// and not during `radarloc_run_staged`.
+radarloc_status radarloc_take_turn(radarloc_context *ctx);
+
+// Runs the network on the turn [`radarloc_take_turn`] staged and copies
+// the pose into `out` (also kept for `radarloc_get_pose`). Interrupts
+// stay enabled: the row path may ingest meanwhile.
+//
+// # Safety
+// `ctx` as for `radarloc_micro_init`; `out` is NULL or points to a
+// writable `radarloc_pose`. One task per context.
+radarloc_status radarloc_run_staged(radarloc_context *ctx, radarloc_pose *out);
+
+// Copies the ingest counts into `out`.
+//
+// # Safety
+// `ctx` as for `radarloc_micro_init`; `out` points to a writable
+// `radarloc_ingest_stats`. Call it where `radarloc_take_turn` may be
+// called (row interrupt masked) for counts of one instant.
+radarloc_status radarloc_get_ingest_stats(radarloc_context *ctx, radarloc_ingest_stats *out);
+
+// Pushes the next raw azimuth row (`RADARLOC_ROW_BYTES` bytes) and, when
+// it completes a turn, runs the network in this call and returns
+// `RADARLOC_POSE_READY`: ingest, take and run in one context, for callers
+// whose row path may block for a whole inference. Firmware next to a live
+// radar uses `radarloc_ingest_row` + `radarloc_take_turn` +
+// `radarloc_run_staged` instead.
+//
+// # Safety
+// `ctx` as for `radarloc_micro_init`; `row` points to `row_len` readable
+// bytes; no other call on `ctx` runs meanwhile.
 radarloc_status radarloc_push_row(radarloc_context *ctx, const uint8_t *row, size_t row_len);
 
 // Copies the latest pose into `out`.
@@ -232,10 +314,12 @@ radarloc_status radarloc_push_row(radarloc_context *ctx, const uint8_t *row, siz
 // `ctx` as for `radarloc_micro_init`; `out` points to a writable `radarloc_pose`.
 radarloc_status radarloc_get_pose(radarloc_context *ctx, radarloc_pose *out);
 
-// Drops the turn in progress and the last pose; the next row pushed is row 0.
+// Drops the turn in progress, any unread or staged turn and the last
+// pose; the next row opens a turn at its slot. The counts are kept.
 //
 // # Safety
-// `ctx` as for `radarloc_micro_init`.
+// `ctx` as for `radarloc_micro_init`; from the task with the row
+// interrupt masked, not during `radarloc_run_staged`.
 radarloc_status radarloc_reset(radarloc_context *ctx);
 
 // The name of a status value, e.g. `"RADARLOC_ERROR_ROW_LENGTH"` (a static

@@ -185,6 +185,10 @@ fn the_filter_refuses_hostile_input_and_keeps_its_state() {
             p_norm: [0.0; 3],
             log_q: [0.0; 3],
             nominal_turn: true,
+            turn_sequence: 1,
+            rows_filled: 0,
+            rows_dropped: 0,
+            rows_unmatched: 0,
             local: [0.0; 3],
             origin: [5_735_600.0, 620_400.0, 0.0],
         };

@@ -16,7 +16,7 @@ use radarloc_tests::{fixture_images, fixture_scans, seeded_quant_model};
 fn radarloc_init_runs_a_paper_blob_as_the_host_does() {
     let blob = write_blob(&seeded_quant_model(PAPER, 3, &fixture_images(&PAPER, 1))).unwrap();
     let expected_arena = Model::paper(&blob).unwrap().arena_bytes();
-    let expected_work = stream_row_buffer_len(&ScanGeometry::CTS350X) + PAPER.input.pixels();
+    let expected_work = stream_row_buffer_len(&ScanGeometry::CTS350X) + 2 * PAPER.input.pixels();
     let (mut arena_bytes, mut work_bytes) = (0usize, 0usize);
     // SAFETY: valid pointers and lengths.
     let s = unsafe {

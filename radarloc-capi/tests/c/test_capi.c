@@ -85,6 +85,86 @@ static radarloc_pose run_scan(radarloc_context *c, const uint8_t *scans, const u
   return pose;
 }
 
+/* Row k of scan sc into `row`, as a DMA buffer holds it. */
+static void load_row(const uint8_t *scans, uint32_t sc, uint32_t k) {
+  uint32_t azimuths = u16_at(scans, 8), stored = u16_at(scans, 12);
+  size_t cut = 11 + stored;
+  memset(row, 0, sizeof row);
+  memcpy(row, scans + 16 + ((size_t)sc * azimuths + k) * cut, cut);
+}
+
+/* The interrupt/task split: rows through radarloc_ingest_row, the turn
+ * taken and run apart. A faulty delivery of scan `sc` (row 100 lost, row
+ * 200 sent twice, rows 300 and 301 swapped, a stray angle) gives the same
+ * pose bits as the scan repaired by the documented rule (row 100 = row
+ * 99, row 300 = row 299: a late row is dropped), pushed whole. */
+static void split_and_faults(radarloc_context *c, const uint8_t *scans, uint32_t sc) {
+  uint32_t azimuths = u16_at(scans, 8);
+  radarloc_pose faulty, repaired;
+  radarloc_ingest_stats st;
+  radarloc_status s;
+  CHECK(radarloc_reset(c) == RADARLOC_OK, "reset");
+  CHECK(radarloc_take_turn(c) == RADARLOC_NO_TURN, "nothing to take after reset");
+  CHECK(radarloc_run_staged(c, &faulty) == RADARLOC_ERROR_NOTHING_STAGED, "nothing staged");
+  uint32_t turns = 0;
+  for (uint32_t k = 0; k < azimuths; k++) {
+    if (k == 100) continue; /* lost */
+    if (k == 300) {          /* 301 first, then 300 (late: dropped) */
+      load_row(scans, sc, 301);
+      CHECK(radarloc_ingest_row(c, row, sizeof row) == RADARLOC_OK, "row 301");
+      load_row(scans, sc, 300);
+      CHECK(radarloc_ingest_row(c, row, sizeof row) == RADARLOC_OK, "late row 300");
+      k = 301;
+      continue;
+    }
+    load_row(scans, sc, k);
+    if (k == 50) { /* a stray packet: an angle halfway between two slots */
+      uint8_t enc[2];
+      memcpy(enc, row + 8, 2);
+      uint16_t e = (uint16_t)(u16_at(enc, 0) + 7);
+      row[8] = (uint8_t)e;
+      row[9] = (uint8_t)(e >> 8);
+      CHECK(radarloc_ingest_row(c, row, sizeof row) == RADARLOC_OK, "stray");
+      load_row(scans, sc, k);
+    }
+    s = radarloc_ingest_row(c, row, sizeof row);
+    if (s == RADARLOC_TURN_READY) turns++;
+    else CHECK(s == RADARLOC_OK, "ingest row %u: %s", k, radarloc_status_name(s));
+    if (k == 200) CHECK(radarloc_ingest_row(c, row, sizeof row) == RADARLOC_OK, "duplicate row 200");
+  }
+  CHECK(turns == 1, "one turn completed, not %u", turns);
+  /* Interrupts would be masked around this call on a target. */
+  CHECK(radarloc_take_turn(c) == RADARLOC_OK, "take");
+  CHECK(radarloc_take_turn(c) == RADARLOC_NO_TURN, "each turn once");
+  s = radarloc_run_staged(c, &faulty);
+  CHECK(s == RADARLOC_OK, "run: %s", radarloc_status_name(s));
+  CHECK(!faulty.nominal_turn && faulty.rows_filled == 2 && faulty.rows_dropped == 2 && faulty.rows_unmatched == 1,
+        "turn report: nominal %d filled %u dropped %u unmatched %u", faulty.nominal_turn, faulty.rows_filled,
+        faulty.rows_dropped, faulty.rows_unmatched);
+  CHECK(radarloc_get_ingest_stats(c, &st) == RADARLOC_OK, "stats");
+  CHECK(st.slots_filled >= 2 && st.rows_dropped >= 2 && st.rows_unmatched >= 1 && st.turns_taken >= 1, "stats");
+
+  /* The repaired scan, whole, through the one-context path. */
+  uint8_t held[RADARLOC_ROW_BYTES];
+  for (uint32_t k = 0; k < azimuths; k++) {
+    load_row(scans, sc, k);
+    if (k == 99 || k == 299) memcpy(held, row, sizeof row);
+    if (k == 100 || k == 300) memcpy(row + 11, held + 11, sizeof row - 11);
+    s = radarloc_push_row(c, row, sizeof row);
+    CHECK(s == (k + 1 == azimuths ? RADARLOC_POSE_READY : RADARLOC_OK), "repaired row %u: %s", k,
+          radarloc_status_name(s));
+  }
+  CHECK(radarloc_get_pose(c, &repaired) == RADARLOC_OK, "repaired pose");
+  CHECK(memcmp(faulty.translation, repaired.translation, sizeof faulty.translation) == 0 &&
+            memcmp(faulty.log_q, repaired.log_q, sizeof faulty.log_q) == 0 &&
+            memcmp(faulty.p_norm, repaired.p_norm, sizeof faulty.p_norm) == 0,
+        "faulty stream and repaired scan differ");
+  CHECK(repaired.nominal_turn && repaired.turn_sequence == faulty.turn_sequence + 1, "repaired turn");
+  printf("scan %u: lost, duplicated, reordered and stray rows through ingest/take/run: pose bit-identical to the "
+         "repaired scan (filled %u, dropped %u, unmatched %u)\n",
+         sc, faulty.rows_filled, faulty.rows_dropped, faulty.rows_unmatched);
+}
+
 /* CRC-32 (zlib's) of 32-bit words as little-endian bytes: radarloc-golden's filter digest. */
 static uint32_t digest(const uint32_t *words, size_t n) {
   uint32_t crc = 0xFFFFFFFFu;
@@ -134,7 +214,8 @@ int main(int argc, char **argv) {
   CHECK(strcmp(radarloc_status_name(RADARLOC_ERROR_BLOB_CORRUPT), "RADARLOC_ERROR_BLOB_CORRUPT") == 0, "name");
   /* Any int is a valid argument: values outside the enum are "unknown". */
   CHECK(strcmp(radarloc_status_name(-42), "unknown") == 0, "name of -42");
-  CHECK(strcmp(radarloc_status_name(2), "unknown") == 0, "name of 2");
+  CHECK(strcmp(radarloc_status_name(2), "RADARLOC_TURN_READY") == 0, "name of 2");
+  CHECK(strcmp(radarloc_status_name(4), "unknown") == 0, "name of 4");
   CHECK(strcmp(radarloc_status_name(1000000), "unknown") == 0, "name of 1e6");
   /* Lengths are checked before any slice is made of them. */
   CHECK(init(blob, SIZE_MAX) == RADARLOC_ERROR_BLOB_CORRUPT, "blob_len SIZE_MAX");
@@ -195,6 +276,7 @@ int main(int argc, char **argv) {
     printf("scan %u: filter state bit-identical to the host (status %u, %u fixes, %u rejected)\n", sc, fst.status,
            fst.fixes, fst.rejected);
   }
+  split_and_faults(&ctx, scans, 1);
   CHECK(radarloc_reset(&ctx) == RADARLOC_OK, "reset");
   CHECK(radarloc_get_pose(&ctx, &pose) == RADARLOC_ERROR_NO_POSE, "after reset");
 

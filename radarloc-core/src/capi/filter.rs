@@ -272,6 +272,10 @@ struct PoseBytes {
     p_norm: [f32; 3],
     log_q: [f32; 3],
     nominal_turn: u8,
+    turn_sequence: u32,
+    rows_filled: u16,
+    rows_dropped: u16,
+    rows_unmatched: u16,
     local: [f32; 3],
     origin: [f32; 3],
 }

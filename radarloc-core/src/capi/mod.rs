@@ -4,9 +4,30 @@
 //! One localizer per [`radarloc_context`]: initialise it from a blob in
 //! memory (fully validated; [`radarloc_micro_init`] for MICRO with its fixed
 //! buffer sizes, [`radarloc_init`] for any network compiled into the
-//! library, sized by [`radarloc_required_sizes`]), push raw azimuth rows as
-//! the radar delivers them, read the pose when a push reports
-//! `RADARLOC_POSE_READY`.
+//! library, sized by [`radarloc_required_sizes`]), then feed it raw azimuth
+//! rows as the radar delivers them. Rows are placed by their encoder angle:
+//! lost, repeated, reordered and stray packets are repaired or dropped and
+//! reported per turn (`radarloc_core::polar::StreamingConverter`).
+//!
+//! **Interrupt and task.** The network runs for hundreds of milliseconds; a
+//! CTS350-X sends a row every 625 µs. So the row path and the network are
+//! apart:
+//!
+//! - [`radarloc_ingest_row`], from the Ethernet/DMA-complete interrupt:
+//!   converts one row, bounded cost, never runs the network; returns
+//!   `RADARLOC_TURN_READY` when the row completed a turn.
+//! - [`radarloc_take_turn`], from the task, **with the row interrupt
+//!   masked** (it copies one 64×64 image, a few thousand instructions):
+//!   stages the newest complete turn for the network.
+//! - [`radarloc_run_staged`], from the task, interrupts on: runs the network
+//!   on the staged turn and returns the pose.
+//!
+//! The converter double-buffers: while the task runs turn n, the interrupt
+//! writes turn n+1 into the other image. If the task falls a whole turn
+//! behind, the older unread turn is dropped and counted
+//! ([`radarloc_get_ingest_stats`]), never torn. [`radarloc_push_row`] is the
+//! one-context shortcut (ingest, and on a complete turn take + run in the
+//! same call) for callers that can block the row path.
 //!
 //! **Memory.** Nothing is allocated. The caller owns the context, the blob,
 //! the arena ([`RADARLOC_MICRO_ARENA_BYTES`]; any alignment, 8 bytes lets the
@@ -37,7 +58,10 @@ use core::ptr;
 use crate::error::Error;
 use crate::interpreter::{Interpreter, Model};
 use crate::model::MICRO_ARENA_BYTES;
-use crate::polar::{builtin, stream_row_buffer_len, AzimuthRow, PolarLut, StreamingConverter};
+use crate::polar::{
+    builtin, stream_image_buffer_len, stream_row_buffer_len, AzimuthRow, IngestCounters, PolarLut,
+    Progress, StreamingConverter, TurnReport,
+};
 use crate::pose::Pose;
 use crate::ScanGeometry;
 
@@ -51,15 +75,15 @@ pub const RADARLOC_CONTEXT_WORDS: usize = 256;
 /// Bytes of the activation arena a MICRO context needs.
 pub const RADARLOC_MICRO_ARENA_BYTES: usize = 106_496;
 /// Bytes of the work buffer a MICRO context needs: two rows of range bins
-/// and the 64×64 Cartesian image.
-pub const RADARLOC_MICRO_WORK_BYTES: usize = 11_632;
+/// and two 64×64 Cartesian images (the one being written, the last complete).
+pub const RADARLOC_MICRO_WORK_BYTES: usize = 15_728;
 /// Bytes of one raw azimuth row (Navtech CTS350-X, Oxford layout): i64 LE
 /// timestamp µs, u16 LE encoder angle, u8 valid flag (255), 3768 power bytes.
 pub const RADARLOC_ROW_BYTES: usize = 3779;
 
 const GEOMETRY: ScanGeometry = ScanGeometry::CTS350X;
 const ROWS_BYTES: usize = stream_row_buffer_len(&GEOMETRY);
-const IMAGE_BYTES: usize = crate::model::MICRO.input.pixels();
+const IMAGE_BYTES: usize = stream_image_buffer_len(&crate::model::MICRO.input);
 const _: () = assert!(RADARLOC_CONTEXT_BYTES == size_of::<radarloc_context>());
 const _: () = assert!(RADARLOC_CONTEXT_WORDS * 8 == RADARLOC_CONTEXT_BYTES);
 const _: () = assert!(RADARLOC_MICRO_ARENA_BYTES == MICRO_ARENA_BYTES);
@@ -95,6 +119,15 @@ pub struct radarloc_pose {
     /// Whether the turn was nominal: every row once, valid, with its
     /// expected encoder angle, in order.
     pub nominal_turn: bool,
+    /// Which turn this is: 1 for the first published since init (gaps in
+    /// the sequence are turns dropped unread, see `radarloc_ingest_stats`).
+    pub turn_sequence: u32,
+    /// Slots of the turn no row arrived for, filled from a neighbour.
+    pub rows_filled: u16,
+    /// Rows of the turn dropped as duplicates or late.
+    pub rows_dropped: u16,
+    /// Rows of the turn whose encoder angle matched no slot.
+    pub rows_unmatched: u16,
     /// Translation relative to `origin`, metres, at full precision (a
     /// northing in `translation`'s f32 moves in 0.5 m steps; this does not).
     pub local: [f32; 3],
@@ -112,6 +145,10 @@ pub enum radarloc_status {
     RADARLOC_OK = 0,
     /// The row completed a turn: a new pose is ready.
     RADARLOC_POSE_READY = 1,
+    /// The row completed a turn: call `radarloc_take_turn` from the task.
+    RADARLOC_TURN_READY = 2,
+    /// No complete turn is waiting (nothing was staged).
+    RADARLOC_NO_TURN = 3,
     /// A pointer argument was NULL.
     RADARLOC_ERROR_NULL = -1,
     /// The arena or the work buffer is smaller than required.
@@ -138,6 +175,8 @@ pub enum radarloc_status {
     /// The blob carries no calibrated fix noise (`radarloc pack
     /// --fix-noise-data`): fill the configuration by hand.
     RADARLOC_ERROR_NOT_CALIBRATED = -11,
+    /// `radarloc_run_staged` with no turn staged since the last run.
+    RADARLOC_ERROR_NOTHING_STAGED = -12,
 }
 
 use radarloc_status::*;
@@ -182,6 +221,7 @@ impl From<Error> for radarloc_status {
             | Error::BadCovariance
             | Error::NonFinitePose
             | Error::BadFilterConfig => RADARLOC_ERROR_FILTER_INPUT,
+            Error::NothingStaged => RADARLOC_ERROR_NOTHING_STAGED,
             _ => RADARLOC_ERROR_INTERNAL,
         }
     }
@@ -190,41 +230,110 @@ impl From<Error> for radarloc_status {
 const MAGIC: u32 = 0x524C_4331; // "RLC1"
 
 /// What a context holds; `magic` first so an uninitialised context is told apart.
+///
+/// The interrupt side ([`radarloc_ingest_row`]) touches only `conv`; the
+/// task side ([`radarloc_run_staged`], [`radarloc_get_pose`]) only `net`
+/// and `pose`, so the two may preempt each other: each call makes a
+/// reference to its own fields, never to the whole `Inner`.
 #[repr(C)]
 struct Inner {
     magic: u32,
     net: Interpreter<'static, 'static, 'static>,
     conv: StreamingConverter<'static, 'static>,
     pose: Option<radarloc_pose>,
+    /// What the pose will say of the turn staged in the network's input.
+    staged: Option<TurnInfo>,
 }
 
-/// The context's state, if `radarloc_micro_init` succeeded on it.
+/// The context's state, if `radarloc_micro_init` succeeded on it: a raw
+/// pointer, for the caller to take only the fields it uses.
 ///
 /// # Safety
-/// `ctx` is NULL or points to a `radarloc_context` that no other reference
-/// currently uses.
-unsafe fn inner<'c>(ctx: *mut radarloc_context) -> Result<&'c mut Inner, radarloc_status> {
+/// `ctx` is NULL or points to a readable `radarloc_context`.
+unsafe fn inner(ctx: *mut radarloc_context) -> Result<*mut Inner, radarloc_status> {
     if ctx.is_null() {
         return Err(RADARLOC_ERROR_NULL);
     }
-    // SAFETY: `ctx` is valid for reads of its 4096 bytes (caller); the first
-    // four are `magic` if it was initialised (`Inner` is `repr(C)`).
+    // SAFETY: `ctx` is valid for reads of its bytes (caller); the first
+    // four are `magic` if it was initialised (`Inner` is `repr(C)`). Only
+    // init writes it, never concurrently with a use (caller contract).
     let magic = unsafe { ptr::read(ctx.cast::<u32>()) };
     if magic != MAGIC {
         return Err(RADARLOC_ERROR_NOT_INITIALIZED);
     }
-    // SAFETY: the magic says `radarloc_micro_init` wrote an `Inner` here,
-    // suitably aligned (asserted above), and the caller grants exclusive use.
-    Ok(unsafe { &mut *ctx.cast::<Inner>() })
+    // The magic says `radarloc_micro_init` wrote an `Inner` here, suitably
+    // aligned (asserted above).
+    Ok(ctx.cast::<Inner>())
 }
 
-fn to_c(pose: &Pose, nominal_turn: bool) -> radarloc_pose {
+/// The interrupt side of an initialised context: its converter.
+///
+/// # Safety
+/// As for [`inner`]; no other reference to the converter exists (the
+/// caller contract: one row path, and take/reset with it masked).
+unsafe fn converter<'c>(
+    ctx: *mut radarloc_context,
+) -> Result<&'c mut StreamingConverter<'static, 'static>, radarloc_status> {
+    // SAFETY: forwarded; the field is projected without a reference to
+    // the whole `Inner`, so the task side may hold its own fields.
+    unsafe { inner(ctx).map(|p| &mut *ptr::addr_of_mut!((*p).conv)) }
+}
+
+/// The task side of an initialised context: network, pose, staged report.
+///
+/// # Safety
+/// As for [`inner`]; no other reference to these fields exists (one task).
+unsafe fn task_side<'c>(ctx: *mut radarloc_context) -> Result<TaskSide<'c>, radarloc_status> {
+    let p = unsafe { inner(ctx)? };
+    // SAFETY: disjoint fields of a live `Inner`, projected one by one.
+    unsafe {
+        Ok(TaskSide {
+            net: &mut *ptr::addr_of_mut!((*p).net),
+            pose: &mut *ptr::addr_of_mut!((*p).pose),
+            staged: &mut *ptr::addr_of_mut!((*p).staged),
+        })
+    }
+}
+
+struct TaskSide<'c> {
+    net: &'c mut Interpreter<'static, 'static, 'static>,
+    pose: &'c mut Option<radarloc_pose>,
+    staged: &'c mut Option<TurnInfo>,
+}
+
+/// The per-turn fields of a `radarloc_pose` (a `TurnReport` is 0.5 KiB).
+#[derive(Clone, Copy)]
+struct TurnInfo {
+    nominal: bool,
+    sequence: u32,
+    filled: u16,
+    dropped: u16,
+    unmatched: u16,
+}
+
+impl From<&TurnReport> for TurnInfo {
+    fn from(turn: &TurnReport) -> Self {
+        Self {
+            nominal: turn.is_nominal(),
+            sequence: turn.sequence,
+            filled: u16::try_from(turn.filled.len()).unwrap_or(u16::MAX),
+            dropped: turn.dropped,
+            unmatched: turn.unmatched,
+        }
+    }
+}
+
+fn to_c(pose: &Pose, turn: &TurnInfo) -> radarloc_pose {
     radarloc_pose {
         translation: [pose.translation.x, pose.translation.y, pose.translation.z],
         rotation: pose.q,
         p_norm: pose.p_norm,
         log_q: pose.log_q,
-        nominal_turn,
+        nominal_turn: turn.nominal,
+        turn_sequence: turn.sequence,
+        rows_filled: turn.filled,
+        rows_dropped: turn.dropped,
+        rows_unmatched: turn.unmatched,
         local: pose.local,
         origin: pose.origin,
     }
@@ -385,7 +494,7 @@ fn open_any(
     }
     let sizes = Sizes {
         arena: model.arena_bytes(),
-        work: ROWS_BYTES + model.grid().pixels(),
+        work: ROWS_BYTES + stream_image_buffer_len(&model.grid()),
         rows: ROWS_BYTES,
     };
     Ok((model, preset.lut, sizes))
@@ -423,6 +532,7 @@ unsafe fn bind(
             net,
             conv,
             pose: None,
+            staged: None,
         })
     });
     match state {
@@ -436,42 +546,210 @@ unsafe fn bind(
     }
 }
 
-/// Pushes the next raw azimuth row (`RADARLOC_ROW_BYTES` bytes). Returns
-/// `RADARLOC_POSE_READY` when the row completed a turn (the pose is then
-/// computed: conversion is streamed, inference runs in this call).
+/// A raw row as a slice, its length checked first (a slice longer than
+/// isize::MAX, e.g. of SIZE_MAX, would be undefined behaviour).
 ///
 /// # Safety
-/// `ctx` as for `radarloc_micro_init`; `row` points to `row_len` readable bytes.
+/// `row` is NULL or points to `row_len` readable bytes.
+unsafe fn row_slice<'r>(row: *const u8, row_len: usize) -> Result<&'r [u8], radarloc_status> {
+    if row.is_null() {
+        return Err(RADARLOC_ERROR_NULL);
+    }
+    if row_len != RADARLOC_ROW_BYTES {
+        return Err(RADARLOC_ERROR_ROW_LENGTH);
+    }
+    // SAFETY: non-NULL and readable for `row_len` bytes (caller).
+    Ok(unsafe { core::slice::from_raw_parts(row, row_len) })
+}
+
+/// Ingests one raw azimuth row (`RADARLOC_ROW_BYTES` bytes), placed by its
+/// encoder angle. Safe to call from an interrupt handler: bounded cost
+/// (at most `2·MAX_FILL + 1` = 9 slots converted and one image cleared),
+/// no network, no blocking. Returns `RADARLOC_TURN_READY` when the row
+/// completed a turn, `RADARLOC_OK` otherwise (also for a row that was
+/// dropped as a duplicate, late, or with an angle between slots: see
+/// `radarloc_get_ingest_stats`).
+///
+/// # Safety
+/// `ctx` as for `radarloc_micro_init`; `row` points to `row_len` readable
+/// bytes. Not re-entrant: one row path per context, and
+/// `radarloc_take_turn` / `radarloc_reset` must not preempt it (call them
+/// with this interrupt masked).
+#[no_mangle]
+pub unsafe extern "C" fn radarloc_ingest_row(
+    ctx: *mut radarloc_context,
+    row: *const u8,
+    row_len: usize,
+) -> radarloc_status {
+    // SAFETY: forwarded caller contract.
+    let conv = match unsafe { converter(ctx) } {
+        Ok(c) => c,
+        Err(e) => return e,
+    };
+    // SAFETY: forwarded caller contract.
+    let raw = match unsafe { row_slice(row, row_len) } {
+        Ok(r) => r,
+        Err(e) => return e,
+    };
+    match AzimuthRow::parse(raw, &GEOMETRY).and_then(|row| conv.push(row)) {
+        Ok(Progress::Complete) => RADARLOC_TURN_READY,
+        Ok(Progress::Pending { .. }) => RADARLOC_OK,
+        Err(e) => e.into(),
+    }
+}
+
+/// Stages the newest complete turn for [`radarloc_run_staged`]: copies its
+/// image into the network's input (one image; each turn once). Returns
+/// `RADARLOC_OK` when a turn was staged, `RADARLOC_NO_TURN` when none is
+/// waiting.
+///
+/// # Safety
+/// `ctx` as for `radarloc_micro_init`. Call it from the task **with the
+/// row interrupt masked** (it reads the converter that interrupt writes),
+/// and not during `radarloc_run_staged`.
+#[no_mangle]
+pub unsafe extern "C" fn radarloc_take_turn(ctx: *mut radarloc_context) -> radarloc_status {
+    // SAFETY: forwarded caller contract: the row path is masked, so the
+    // converter and the task's fields are this call's alone.
+    let (conv, task) = match unsafe { converter(ctx).and_then(|c| Ok((c, task_side(ctx)?))) } {
+        Ok(both) => both,
+        Err(e) => return e,
+    };
+    match task.net.stage_turn(conv) {
+        Ok(Some(report)) => {
+            *task.staged = Some(TurnInfo::from(&report));
+            RADARLOC_OK
+        }
+        Ok(None) => RADARLOC_NO_TURN,
+        Err(e) => e.into(),
+    }
+}
+
+/// Runs the network on the turn [`radarloc_take_turn`] staged and copies
+/// the pose into `out` (also kept for `radarloc_get_pose`). Interrupts
+/// stay enabled: the row path may ingest meanwhile.
+///
+/// # Safety
+/// `ctx` as for `radarloc_micro_init`; `out` is NULL or points to a
+/// writable `radarloc_pose`. One task per context.
+#[no_mangle]
+pub unsafe extern "C" fn radarloc_run_staged(
+    ctx: *mut radarloc_context,
+    out: *mut radarloc_pose,
+) -> radarloc_status {
+    // SAFETY: forwarded caller contract.
+    let task = match unsafe { task_side(ctx) } {
+        Ok(t) => t,
+        Err(e) => return e,
+    };
+    let Some(report) = task.staged.take() else {
+        return RADARLOC_ERROR_NOTHING_STAGED;
+    };
+    match task.net.run_staged() {
+        Ok(pose) => {
+            let pose = to_c(&pose, &report);
+            *task.pose = Some(pose);
+            if !out.is_null() {
+                // SAFETY: non-NULL and writable (caller).
+                unsafe { ptr::write(out, pose) };
+            }
+            RADARLOC_OK
+        }
+        Err(e) => e.into(),
+    }
+}
+
+/// Ingest counts since init (`radarloc_core::polar::IngestCounters`).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct radarloc_ingest_stats {
+    /// Rows pushed.
+    pub rows: u32,
+    /// Turns completed and published.
+    pub turns_published: u32,
+    /// Published turns staged by `radarloc_take_turn` (or `radarloc_push_row`).
+    pub turns_taken: u32,
+    /// Published turns replaced by a newer one before they were taken.
+    pub turns_overwritten: u32,
+    /// Turns dropped for more than 4 missing rows in a run.
+    pub turns_torn: u32,
+    /// Missing slots filled.
+    pub slots_filled: u32,
+    /// Rows dropped as duplicates or late.
+    pub rows_dropped: u32,
+    /// Rows whose encoder angle matched no slot.
+    pub rows_unmatched: u32,
+}
+
+impl From<&IngestCounters> for radarloc_ingest_stats {
+    fn from(c: &IngestCounters) -> Self {
+        Self {
+            rows: c.rows,
+            turns_published: c.turns_published,
+            turns_taken: c.turns_taken,
+            turns_overwritten: c.turns_overwritten,
+            turns_torn: c.turns_torn,
+            slots_filled: c.slots_filled,
+            rows_dropped: c.rows_dropped,
+            rows_unmatched: c.rows_unmatched,
+        }
+    }
+}
+
+/// Copies the ingest counts into `out`.
+///
+/// # Safety
+/// `ctx` as for `radarloc_micro_init`; `out` points to a writable
+/// `radarloc_ingest_stats`. Call it where `radarloc_take_turn` may be
+/// called (row interrupt masked) for counts of one instant.
+#[no_mangle]
+pub unsafe extern "C" fn radarloc_get_ingest_stats(
+    ctx: *mut radarloc_context,
+    out: *mut radarloc_ingest_stats,
+) -> radarloc_status {
+    // SAFETY: forwarded caller contract.
+    let conv = match unsafe { converter(ctx) } {
+        Ok(c) => c,
+        Err(e) => return e,
+    };
+    if out.is_null() {
+        return RADARLOC_ERROR_NULL;
+    }
+    // SAFETY: non-NULL and writable (caller).
+    unsafe { ptr::write(out, conv.counters().into()) };
+    RADARLOC_OK
+}
+
+/// Pushes the next raw azimuth row (`RADARLOC_ROW_BYTES` bytes) and, when
+/// it completes a turn, runs the network in this call and returns
+/// `RADARLOC_POSE_READY`: ingest, take and run in one context, for callers
+/// whose row path may block for a whole inference. Firmware next to a live
+/// radar uses `radarloc_ingest_row` + `radarloc_take_turn` +
+/// `radarloc_run_staged` instead.
+///
+/// # Safety
+/// `ctx` as for `radarloc_micro_init`; `row` points to `row_len` readable
+/// bytes; no other call on `ctx` runs meanwhile.
 #[no_mangle]
 pub unsafe extern "C" fn radarloc_push_row(
     ctx: *mut radarloc_context,
     row: *const u8,
     row_len: usize,
 ) -> radarloc_status {
-    // SAFETY: forwarded caller contract.
-    let state = match unsafe { inner(ctx) } {
-        Ok(s) => s,
-        Err(e) => return e,
-    };
-    if row.is_null() {
-        return RADARLOC_ERROR_NULL;
+    // SAFETY: forwarded caller contract (one context does everything).
+    match unsafe { radarloc_ingest_row(ctx, row, row_len) } {
+        RADARLOC_TURN_READY => {}
+        other => return other,
     }
-    // The length is checked before a slice is made of it (a slice longer
-    // than isize::MAX, e.g. of SIZE_MAX, would be undefined behaviour).
-    if row_len != RADARLOC_ROW_BYTES {
-        return RADARLOC_ERROR_ROW_LENGTH;
+    // SAFETY: as above; no other call runs, so nothing is masked.
+    match unsafe { radarloc_take_turn(ctx) } {
+        RADARLOC_OK => {}
+        other => return other,
     }
-    // SAFETY: non-NULL and readable for `row_len` bytes (caller).
-    let raw = unsafe { core::slice::from_raw_parts(row, row_len) };
-    let pushed =
-        AzimuthRow::parse(raw, &GEOMETRY).and_then(|row| state.net.push_row(&mut state.conv, row));
-    match pushed {
-        Ok(Some(pose)) => {
-            state.pose = Some(to_c(&pose, state.conv.report().is_nominal()));
-            RADARLOC_POSE_READY
-        }
-        Ok(None) => RADARLOC_OK,
-        Err(e) => e.into(),
+    // SAFETY: as above.
+    match unsafe { radarloc_run_staged(ctx, ptr::null_mut()) } {
+        RADARLOC_OK => RADARLOC_POSE_READY,
+        other => other,
     }
 }
 
@@ -485,14 +763,14 @@ pub unsafe extern "C" fn radarloc_get_pose(
     out: *mut radarloc_pose,
 ) -> radarloc_status {
     // SAFETY: forwarded caller contract.
-    let state = match unsafe { inner(ctx) } {
+    let task = match unsafe { task_side(ctx) } {
         Ok(s) => s,
         Err(e) => return e,
     };
     if out.is_null() {
         return RADARLOC_ERROR_NULL;
     }
-    match state.pose {
+    match *task.pose {
         Some(pose) => {
             // SAFETY: non-NULL and writable (caller).
             unsafe { ptr::write(out, pose) };
@@ -502,17 +780,22 @@ pub unsafe extern "C" fn radarloc_get_pose(
     }
 }
 
-/// Drops the turn in progress and the last pose; the next row pushed is row 0.
+/// Drops the turn in progress, any unread or staged turn and the last
+/// pose; the next row opens a turn at its slot. The counts are kept.
 ///
 /// # Safety
-/// `ctx` as for `radarloc_micro_init`.
+/// `ctx` as for `radarloc_micro_init`; from the task with the row
+/// interrupt masked, not during `radarloc_run_staged`.
 #[no_mangle]
 pub unsafe extern "C" fn radarloc_reset(ctx: *mut radarloc_context) -> radarloc_status {
-    // SAFETY: forwarded caller contract.
-    match unsafe { inner(ctx) } {
-        Ok(state) => {
-            state.conv.reset();
-            state.pose = None;
+    // SAFETY: forwarded caller contract (row path masked).
+    match unsafe { converter(ctx).and_then(|c| Ok((c, task_side(ctx)?))) } {
+        Ok((conv, task)) => {
+            conv.reset();
+            *task.pose = None;
+            *task.staged = None;
+            // A staged input is discarded: the next run needs a new take.
+            task.net.discard_staged();
             RADARLOC_OK
         }
         Err(e) => e,
@@ -525,9 +808,11 @@ pub unsafe extern "C" fn radarloc_reset(ctx: *mut radarloc_context) -> radarloc_
 /// one outside it would be undefined behaviour.
 #[no_mangle]
 pub extern "C" fn radarloc_status_name(status: i32) -> *const c_char {
-    const NAMES: [(radarloc_status, &core::ffi::CStr); 13] = [
+    const NAMES: [(radarloc_status, &core::ffi::CStr); 16] = [
         (RADARLOC_OK, c"RADARLOC_OK"),
         (RADARLOC_POSE_READY, c"RADARLOC_POSE_READY"),
+        (RADARLOC_TURN_READY, c"RADARLOC_TURN_READY"),
+        (RADARLOC_NO_TURN, c"RADARLOC_NO_TURN"),
         (RADARLOC_ERROR_NULL, c"RADARLOC_ERROR_NULL"),
         (
             RADARLOC_ERROR_BUFFER_TOO_SMALL,
@@ -550,6 +835,10 @@ pub extern "C" fn radarloc_status_name(status: i32) -> *const c_char {
         (
             RADARLOC_ERROR_NOT_CALIBRATED,
             c"RADARLOC_ERROR_NOT_CALIBRATED",
+        ),
+        (
+            RADARLOC_ERROR_NOTHING_STAGED,
+            c"RADARLOC_ERROR_NOTHING_STAGED",
         ),
     ];
     NAMES

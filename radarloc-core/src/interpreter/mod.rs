@@ -272,6 +272,12 @@ impl<'g, 'b, 'a> Interpreter<'g, 'b, 'a> {
         self.run_staged_with(|_, _, _| {})
     }
 
+    /// Forgets a staged turn: [`Self::run_staged`] fails until the next
+    /// [`Self::stage_turn`].
+    pub fn discard_staged(&mut self) {
+        self.staged = false;
+    }
+
     /// [`Self::run_staged`] with a per-layer hook.
     pub fn run_staged_with<H>(&mut self, hook: H) -> Result<Pose, Error>
     where
