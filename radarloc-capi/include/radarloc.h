@@ -146,7 +146,7 @@ typedef struct {
   // Published turns staged by `radarloc_take_turn` (or `radarloc_push_row`).
   uint32_t turns_taken;
   // Published turns replaced by a newer one before they were taken.
-  uint32_t turns_overwritten;
+  uint32_t turns_dropped;
   // Turns dropped for more than 4 missing rows in a run.
   uint32_t turns_torn;
   // Missing slots filled.

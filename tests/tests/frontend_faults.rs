@@ -51,7 +51,8 @@ fn turn(n: usize) -> impl Strategy<Value = Vec<Fate>> {
             }
             // A swap needs a clean successor in the same turn.
             for k in 0..n {
-                if fates[k] == Fate::SwappedWithNext && (k + 1 == n || fates[k + 1] != Fate::Clean) {
+                if fates[k] == Fate::SwappedWithNext && (k + 1 == n || fates[k + 1] != Fate::Clean)
+                {
                     fates[k] = Fate::Clean;
                 }
             }
@@ -90,7 +91,14 @@ fn deliver(g: &ScanGeometry, turns: &[Vec<Fate>]) -> Vec<Vec<u8>> {
         for (k, fate) in fates.iter().enumerate() {
             let ts = 1_000_000 + ((t * n + k) as i64) * 625;
             let nominal = g.nominal_encoder(k as u16) as i32;
-            let row = |enc: i32| raw_row(g, ts, enc.rem_euclid(i32::from(g.encoder_size)) as u16, &power(g, t, k));
+            let row = |enc: i32| {
+                raw_row(
+                    g,
+                    ts,
+                    enc.rem_euclid(i32::from(g.encoder_size)) as u16,
+                    &power(g, t, k),
+                )
+            };
             match *fate {
                 Fate::Clean => out.push(row(nominal)),
                 Fate::Lost => {}
@@ -142,7 +150,12 @@ fn repaired(g: &ScanGeometry, t: usize, fates: &[Fate]) -> Option<Vec<u8>> {
             _ => g.nominal_encoder(k as u16) as i32,
         };
         let src = if k < first { first } else { source };
-        scan.extend(raw_row(g, 0, enc.rem_euclid(5600) as u16, &power(g, t, src)));
+        scan.extend(raw_row(
+            g,
+            0,
+            enc.rem_euclid(5600) as u16,
+            &power(g, t, src),
+        ));
     }
     Some(scan)
 }
@@ -188,7 +201,7 @@ proptest! {
         prop_assert_eq!(published.len(), expected.len());
         let c = *conv.counters();
         prop_assert_eq!(c.turns_torn as usize, 3 - expected.len());
-        prop_assert_eq!(c.turns_overwritten, 0);
+        prop_assert_eq!(c.turns_dropped, 0);
         let all_dropped = turns
             .iter()
             .flatten()
@@ -236,7 +249,15 @@ fn a_fault_never_reaches_the_next_turn() {
     let clean = vec![Fate::Clean; 400];
     let want = whole(&lut, &repaired(&g, 1, &clean).unwrap());
     let mut faults: Vec<Vec<Fate>> = Vec::new();
-    for (at, len) in [(0, 1), (0, 5), (0, 40), (397, 3), (395, 5), (200, 300), (10, 390)] {
+    for (at, len) in [
+        (0, 1),
+        (0, 5),
+        (0, 40),
+        (397, 3),
+        (395, 5),
+        (200, 300),
+        (10, 390),
+    ] {
         let mut f = clean.clone();
         for x in f.iter_mut().skip(at).take(len) {
             *x = Fate::Lost;
@@ -287,13 +308,20 @@ fn an_unread_turn_is_overwritten_whole_and_counted() {
         }
     }
     let c = *conv.counters();
-    assert_eq!((c.turns_published, c.turns_overwritten, c.turns_taken), (3, 1, 1));
+    assert_eq!(
+        (c.turns_published, c.turns_dropped, c.turns_taken),
+        (3, 1, 1)
+    );
     assert!(conv.take_turn(&mut input).unwrap().is_some());
     assert_eq!(input, whole(&lut, &repaired(&g, 2, &clean).unwrap()));
     assert!(conv.take_turn(&mut input).unwrap().is_none());
     let short = [0u8; 10];
-    let row = AzimuthRow { timestamp_us: 0, encoder: 13, valid: true, power: &short };
+    let row = AzimuthRow {
+        timestamp_us: 0,
+        encoder: 13,
+        valid: true,
+        power: &short,
+    };
     assert!(conv.push(row).is_err());
     assert_eq!(conv.counters().rows, 1200);
 }
-

@@ -669,8 +669,9 @@ pub struct radarloc_ingest_stats {
     pub turns_published: u32,
     /// Published turns staged by `radarloc_take_turn` (or `radarloc_push_row`).
     pub turns_taken: u32,
-    /// Published turns replaced by a newer one before they were taken.
-    pub turns_overwritten: u32,
+    /// Published turns never taken: replaced by a newer one, or discarded
+    /// by `radarloc_reset`.
+    pub turns_dropped: u32,
     /// Turns dropped for more than 4 missing rows in a run.
     pub turns_torn: u32,
     /// Missing slots filled.
@@ -687,7 +688,7 @@ impl From<&IngestCounters> for radarloc_ingest_stats {
             rows: c.rows,
             turns_published: c.turns_published,
             turns_taken: c.turns_taken,
-            turns_overwritten: c.turns_overwritten,
+            turns_dropped: c.turns_dropped,
             turns_torn: c.turns_torn,
             slots_filled: c.slots_filled,
             rows_dropped: c.rows_dropped,

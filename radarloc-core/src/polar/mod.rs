@@ -23,9 +23,9 @@ mod stream;
 
 pub use convert::polar_to_cartesian;
 pub use lut::{LutEntry, PolarLut, COORD_FRAC_BITS, MAX_LUT_EXCEPTIONS};
+pub use placement::{slot_of, MAX_FILL, REORDER_WINDOW};
 pub use report::{RowSet, TurnReport};
 pub use rows::{AzimuthRow, PolarScan, VALID_FLAG};
-pub use placement::{slot_of, MAX_FILL, REORDER_WINDOW};
 pub use stream::{
     stream_image_buffer_len, stream_row_buffer_len, IngestCounters, Progress, StreamingConverter,
 };

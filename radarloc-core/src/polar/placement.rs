@@ -143,14 +143,23 @@ mod tests {
         assert_eq!(place(400, Some(5), 5, false), Placement::Duplicate);
         assert_eq!(place(400, Some(5), 0, false), Placement::Late);
         assert_eq!(place(400, Some(20), 12, false), Placement::Late);
-        assert_eq!(place(400, Some(20), 11, false), Placement::Wrap { tail: 379 });
+        assert_eq!(
+            place(400, Some(20), 11, false),
+            Placement::Wrap { tail: 379 }
+        );
         assert_eq!(place(400, Some(399), 0, true), Placement::Wrap { tail: 0 });
         assert_eq!(place(400, Some(397), 2, true), Placement::Wrap { tail: 2 });
         assert_eq!(place(400, Some(3), 395, false), Placement::Late);
-        assert_eq!(place(400, Some(3), 394, false), Placement::Forward { gap: 390 });
+        assert_eq!(
+            place(400, Some(3), 394, false),
+            Placement::Forward { gap: 390 }
+        );
         // Captured later: a later turn, not a stale packet.
         assert_eq!(place(400, Some(5), 5, true), Placement::Wrap { tail: 394 });
         assert_eq!(place(400, Some(5), 0, true), Placement::Wrap { tail: 394 });
-        assert_eq!(place(400, Some(3), 396, true), Placement::Forward { gap: 392 });
+        assert_eq!(
+            place(400, Some(3), 396, true),
+            Placement::Forward { gap: 392 }
+        );
     }
 }

@@ -19,7 +19,7 @@
 //! **Double buffering.** Rows are written into the back image while the
 //! front image holds the last complete turn. Completing a turn swaps them
 //! (a turn still unread in the front is then dropped and counted in
-//! [`IngestCounters::turns_overwritten`]); [`StreamingConverter::take_turn`]
+//! [`IngestCounters::turns_dropped`]); [`StreamingConverter::take_turn`]
 //! copies the front image out exactly once. A reader therefore never sees a
 //! torn image: with an interrupt pushing rows and a task taking turns, the
 //! task's take (one image copy) is the only part that must not be
@@ -37,8 +37,8 @@
 //! most one image, whatever the rows hold.
 
 use super::lut::{LutEntry, PolarLut, Sample, IMAGES};
-use super::placement::{place, slot_of, Placement};
 use super::placement::MAX_FILL;
+use super::placement::{place, slot_of, Placement};
 use super::report::TurnReport;
 use super::rows::AzimuthRow;
 use super::sample::{bilinear, tap_rows};
@@ -80,8 +80,9 @@ pub struct IngestCounters {
     pub turns_published: u32,
     /// Published turns taken by [`StreamingConverter::take_turn`].
     pub turns_taken: u32,
-    /// Published turns replaced by a newer one before anyone took them.
-    pub turns_overwritten: u32,
+    /// Published turns never taken: replaced by a newer one, or discarded
+    /// by [`StreamingConverter::reset`].
+    pub turns_dropped: u32,
     /// Turns dropped for a run of more than [`MAX_FILL`] missing slots.
     pub turns_torn: u32,
     /// Missing slots filled by the fill rule.
@@ -203,6 +204,9 @@ impl<'l, 'b> StreamingConverter<'l, 'b> {
     /// Drops the turn in progress and any unread turn; the next row opens a
     /// turn at its slot. The counters are kept.
     pub fn reset(&mut self) {
+        if self.unread {
+            self.counters.turns_dropped = self.counters.turns_dropped.wrapping_add(1);
+        }
         self.unread = false;
         self.open_turn();
         self.last = None;
@@ -404,13 +408,15 @@ impl<'l, 'b> StreamingConverter<'l, 'b> {
         }
         self.ended = true;
         let c = &mut self.counters;
-        c.slots_filled = c.slots_filled.wrapping_add(self.building.filled.len() as u32);
+        c.slots_filled = c
+            .slots_filled
+            .wrapping_add(self.building.filled.len() as u32);
         if self.torn {
             c.turns_torn = c.turns_torn.wrapping_add(1);
             return;
         }
         if self.unread {
-            c.turns_overwritten = c.turns_overwritten.wrapping_add(1);
+            c.turns_dropped = c.turns_dropped.wrapping_add(1);
         }
         c.turns_published = c.turns_published.wrapping_add(1);
         self.building.sequence = c.turns_published;

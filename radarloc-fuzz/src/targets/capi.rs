@@ -2,11 +2,14 @@
 //! each call must answer. Every call's status is checked against that
 //! model: a context answers `NOT_INITIALIZED` until an init succeeds; a
 //! failed init (damaged blob, lying length, small buffers, NULL) leaves the
-//! context exactly as it was; the 400th good row of a turn, and only it,
-//! reports `POSE_READY`; a pose read back is finite; `radarloc_status_name`
-//! names every status and says `"unknown"` for every other int.
+//! context exactly as it was; every good row is counted, and a push
+//! reports `POSE_READY` (an ingest `TURN_READY`) exactly when it published
+//! a turn, per `radarloc_get_ingest_stats`; a take succeeds exactly when a
+//! turn waits, a run exactly when one was staged; a pose read back is
+//! finite and names the last turn run; `radarloc_status_name` names every
+//! status and says `"unknown"` for every other int.
 //!
-//! Input: a list of ops, a tag byte (mod 15) and its operands:
+//! Input: a list of ops, a tag byte (mod 18) and its operands:
 //!
 //! | tag | call |
 //! | --- | --- |
@@ -23,6 +26,9 @@
 //! | 12 | reset |
 //! | 13 | status name of an i32 LE |
 //! | 14 | every call with a NULL context |
+//! | 15 | ingest (the interrupt's call) the next fixture row, or a hostile one (u8 odd) |
+//! | 16 | take the waiting turn |
+//! | 17 | run the staged turn |
 
 use std::ffi::CStr;
 
@@ -39,9 +45,10 @@ const AZIMUTHS: u16 = radarloc_core::ScanGeometry::CTS350X.azimuths;
 struct Expected {
     initialised: bool,
     pose: bool,
-    /// Good rows of the current turn (a completed turn counts 400 until
-    /// the next row starts a new one).
+    /// The next fixture row to push (mod 400).
     rows: u16,
+    /// A turn was staged and not yet run.
+    staged: bool,
 }
 
 struct Caller {
@@ -110,21 +117,50 @@ impl Caller {
         unsafe { radarloc_push_row(&mut *self.ctx, row, len) }
     }
 
-    /// A push of a row of the right length: counts, and the 400th is ready.
-    fn push_good(&mut self, row: &[u8]) {
-        let got = self.push(row.as_ptr(), row.len());
+    fn stats(&mut self) -> radarloc_ingest_stats {
+        let mut st = radarloc_ingest_stats::default();
+        // SAFETY: the context is valid; `st` is writable.
+        let got = unsafe { radarloc_get_ingest_stats(&mut *self.ctx, &mut st) };
+        let want = if self.expected.initialised {
+            RADARLOC_OK
+        } else {
+            RADARLOC_ERROR_NOT_INITIALIZED
+        };
+        assert_eq!(got, want);
+        st
+    }
+
+    /// A push (or, with `ingest`, an ingest) of a row of the right length:
+    /// counted, and ready exactly when it published a turn.
+    fn push_good(&mut self, row: &[u8], ingest: bool) {
+        let before = self.stats();
+        let got = if ingest {
+            // SAFETY: `row` is readable for its length.
+            unsafe { radarloc_ingest_row(&mut *self.ctx, row.as_ptr(), row.len()) }
+        } else {
+            self.push(row.as_ptr(), row.len())
+        };
         let e = &mut self.expected;
+        e.rows = (e.rows + 1) % AZIMUTHS;
         if !e.initialised {
             assert_eq!(got, RADARLOC_ERROR_NOT_INITIALIZED);
             return;
         }
-        e.rows = e.rows % AZIMUTHS + 1;
-        if e.rows == AZIMUTHS {
-            assert_eq!(got, RADARLOC_POSE_READY, "row {} of a turn", e.rows);
-            e.pose = true;
-            self.ready += 1;
-        } else {
-            assert_eq!(got, RADARLOC_OK, "row {} of a turn", e.rows);
+        let after = self.stats();
+        assert_eq!(after.rows, before.rows + 1, "a good row was not counted");
+        let published = after.turns_published - before.turns_published;
+        assert!(published <= 1);
+        let e = &mut self.expected;
+        match (published, ingest) {
+            (1, false) => {
+                assert_eq!(got, RADARLOC_POSE_READY);
+                assert_eq!(after.turns_taken, before.turns_taken + 1);
+                e.pose = true;
+                e.staged = false;
+                self.ready += 1;
+            }
+            (1, true) => assert_eq!(got, RADARLOC_TURN_READY),
+            _ => assert_eq!(got, RADARLOC_OK),
         }
     }
 
@@ -170,9 +206,12 @@ fn status_name(s: i32) -> &'static str {
         .expect("ASCII")
 }
 
-const STATUSES: [radarloc_status; 11] = [
+const STATUSES: [radarloc_status; 14] = [
     RADARLOC_OK,
     RADARLOC_POSE_READY,
+    RADARLOC_TURN_READY,
+    RADARLOC_NO_TURN,
+    RADARLOC_ERROR_NOTHING_STAGED,
     RADARLOC_ERROR_NULL,
     RADARLOC_ERROR_BUFFER_TOO_SMALL,
     RADARLOC_ERROR_BLOB_CORRUPT,
@@ -193,13 +232,14 @@ pub fn run(data: &[u8]) -> Outcome {
     let mut c = Caller::new();
     let mut ops = Ops::new(data);
     while !ops.done() {
-        match ops.u8() % 15 {
+        match ops.u8() % 18 {
             0 => {
                 assert_eq!(c.init(blob, blob.len(), 0, 0, 0), RADARLOC_OK);
                 c.expected = Expected {
                     initialised: true,
                     pose: false,
                     rows: 0,
+                    staged: false,
                 };
             }
             1 => {
@@ -235,7 +275,7 @@ pub fn run(data: &[u8]) -> Outcome {
             }
             tag @ (5 | 6) => {
                 let row = hostile_row(tag - 5, &mut ops);
-                c.push_good(&row);
+                c.push_good(&row, false);
             }
             7 => {
                 let n = RADARLOC_ROW_BYTES;
@@ -256,8 +296,8 @@ pub fn run(data: &[u8]) -> Outcome {
             }
             9 => {
                 for _ in 0..2 * usize::from(ops.u8()) + 1 {
-                    let k = c.expected.rows % AZIMUTHS;
-                    c.push_good(&fixture_row(k));
+                    let k = c.expected.rows;
+                    c.push_good(&fixture_row(k), false);
                 }
             }
             10 => c.get_pose(),
@@ -272,6 +312,7 @@ pub fn run(data: &[u8]) -> Outcome {
                 if c.expected.initialised {
                     assert_eq!(got, RADARLOC_OK);
                     c.expected.pose = false;
+                    c.expected.staged = false;
                     c.expected.rows = 0;
                 } else {
                     assert_eq!(got, RADARLOC_ERROR_NOT_INITIALIZED);
@@ -285,6 +326,50 @@ pub fn run(data: &[u8]) -> Outcome {
                     None => assert_eq!(name, "unknown"),
                 }
             }
+            15 => {
+                let row = if ops.u8() & 1 == 0 {
+                    fixture_row(c.expected.rows)
+                } else {
+                    hostile_row(ops.u8() % 2, &mut ops)
+                };
+                c.push_good(&row, true);
+            }
+            16 => {
+                let waiting = c.expected.initialised && {
+                    let st = c.stats();
+                    st.turns_published > st.turns_taken + st.turns_dropped
+                };
+                // SAFETY: the context is valid (no interrupt runs here).
+                let got = unsafe { radarloc_take_turn(&mut *c.ctx) };
+                match (c.expected.initialised, waiting) {
+                    (false, _) => assert_eq!(got, RADARLOC_ERROR_NOT_INITIALIZED),
+                    (true, true) => {
+                        assert_eq!(got, RADARLOC_OK);
+                        c.expected.staged = true;
+                    }
+                    (true, false) => assert_eq!(got, RADARLOC_NO_TURN),
+                }
+            }
+            17 => {
+                let mut out = std::mem::MaybeUninit::<radarloc_pose>::uninit();
+                // SAFETY: the context is valid; `out` is writable.
+                let got = unsafe { radarloc_run_staged(&mut *c.ctx, out.as_mut_ptr()) };
+                let e = &mut c.expected;
+                match (e.initialised, e.staged) {
+                    (false, _) => assert_eq!(got, RADARLOC_ERROR_NOT_INITIALIZED),
+                    (true, true) => {
+                        assert_eq!(got, RADARLOC_OK);
+                        e.staged = false;
+                        e.pose = true;
+                        c.ready += 1;
+                        // SAFETY: OK means the pose was written.
+                        let p = unsafe { out.assume_init() };
+                        let st = c.stats();
+                        assert!(p.turn_sequence >= 1 && p.turn_sequence <= st.turns_published);
+                    }
+                    (true, false) => assert_eq!(got, RADARLOC_ERROR_NOTHING_STAGED),
+                }
+            }
             _ => {
                 let null = std::ptr::null_mut();
                 let row = fixture_row(0);
@@ -295,6 +380,15 @@ pub fn run(data: &[u8]) -> Outcome {
                         RADARLOC_ERROR_NULL
                     );
                     assert_eq!(radarloc_reset(null), RADARLOC_ERROR_NULL);
+                    assert_eq!(
+                        radarloc_ingest_row(null, row.as_ptr(), row.len()),
+                        RADARLOC_ERROR_NULL
+                    );
+                    assert_eq!(radarloc_take_turn(null), RADARLOC_ERROR_NULL);
+                    assert_eq!(
+                        radarloc_run_staged(null, std::ptr::null_mut()),
+                        RADARLOC_ERROR_NULL
+                    );
                     let mut out = std::mem::MaybeUninit::<radarloc_pose>::uninit();
                     assert_eq!(
                         radarloc_get_pose(null, out.as_mut_ptr()),
@@ -326,5 +420,15 @@ pub fn seeds() -> Vec<Vec<u8>> {
         vec![
             0, 5, 3, 2, 0x10, 0x00, 0x07, 6, 8, 1, 2, 3, 4, 5, 6, 7, 8, 9, 255, 10,
         ],
+        // The interrupt/task split: a turn ingested, taken, run; then again
+        // with a take too early and a run with nothing staged.
+        {
+            let mut v = vec![0, 16, 17];
+            for _ in 0..400 {
+                v.extend([15, 0]);
+            }
+            v.extend([16, 16, 17, 17, 10, 15, 1, 1, 4, 16, 12, 17]);
+            v
+        },
     ]
 }

@@ -62,7 +62,8 @@ fn golden_odometry() -> (Odometry, [[f32; 3]; 3]) {
 
 static mut ARENA: Arena<MICRO_ARENA_BYTES> = Arena::new();
 static mut ROWS: [u8; stream_row_buffer_len(&GEOMETRY)] = [0; stream_row_buffer_len(&GEOMETRY)];
-static mut IMAGE: [u8; PIXELS] = [0; PIXELS];
+/// The converter's two images (the turn being written, the last complete one).
+static mut IMAGE: [u8; 2 * PIXELS] = [0; 2 * PIXELS];
 /// The row as the radar's DMA would leave it: meta, power, zeros past the cut.
 static mut ROW: [u8; ROW_BYTES] = [0; ROW_BYTES];
 
@@ -101,6 +102,56 @@ fn load_row(scans: &Scans, row: &mut [u8; ROW_BYTES], s: usize, k: usize) {
         fail(format_args!("scan {s} row {k} missing"))
     };
     row[..cut.len()].copy_from_slice(cut);
+}
+
+/// The row path's worst pushes, measured: (1) a row after `MAX_FILL`
+/// lost rows, at the window of consecutive slots that costs most in a clean
+/// turn; (2) the first row of a turn after the last `MAX_FILL` rows of the
+/// previous one were lost, itself `MAX_FILL` slots in (tail filled, turn
+/// published, image cleared, head filled). Both turns must publish.
+fn burst_costs(
+    scans: &Scans,
+    conv: &mut StreamingConverter<'_, '_>,
+    row: &mut [u8; ROW_BYTES],
+    timer: &Timer,
+    clean: &[u64; 400],
+) -> (u64, u64) {
+    let fill = usize::from(radarloc_core::polar::MAX_FILL);
+    // The window of `fill + 1` slots ending at `end` with the largest sum.
+    let end = (fill..400)
+        .max_by_key(|&e| clean[e - fill..=e].iter().sum::<u64>())
+        .unwrap_or(fill);
+    let push = |conv: &mut StreamingConverter<'_, '_>, row: &mut [u8; ROW_BYTES], k: usize| {
+        load_row(scans, row, 0, k);
+        let t0 = timer.now();
+        let p = conv.push_raw(row);
+        let n = instructions(u64::from(Timer::ticks(t0, timer.now())));
+        if let Err(e) = p {
+            fail(format_args!("burst row {k}: {e:?}"));
+        }
+        n
+    };
+    conv.reset();
+    let mut gap = 0;
+    for k in 0..400 {
+        if k + fill >= end && k < end {
+            continue; // lost
+        }
+        let n = push(conv, row, k);
+        if k == end {
+            gap = n;
+        }
+    }
+    // The gap turn ends with row 399 unless the window did; then the tail.
+    for k in 0..400 - fill {
+        push(conv, row, k);
+    }
+    let wrap = push(conv, row, fill);
+    let c = conv.counters();
+    if c.turns_torn != 0 {
+        fail(format_args!("burst turns torn: {c:?}"));
+    }
+    (gap, wrap)
 }
 
 #[entry]
@@ -235,6 +286,8 @@ fn main() -> ! {
     let mut costs = [[0u64; 4]; MAX_SCANS];
     // Per op, of the last scan (the same for every scan: see above).
     let mut op_instructions = [0u64; radarloc_core::model::MICRO_SIZE.0];
+    // Per push, of the last scan: the row path's cost an interrupt pays.
+    let mut row_instructions = [0u64; 400];
     if scans.count > MAX_SCANS {
         fail(format_args!("at most {MAX_SCANS} scans"));
     }
@@ -247,7 +300,11 @@ fn main() -> ! {
             load_row(&scans, row, s, k);
             let t0 = timer.now();
             let progress = conv.push_raw(row);
-            stage_instructions[0] += instructions(u64::from(Timer::ticks(t0, timer.now())));
+            let n = instructions(u64::from(Timer::ticks(t0, timer.now())));
+            stage_instructions[0] += n;
+            if let Some(r) = row_instructions.get_mut(k) {
+                *r = n;
+            }
             match progress {
                 Ok(Progress::Complete) | Ok(Progress::Pending { .. }) => {}
                 Err(e) => fail(format_args!("scan {s} row {k}: {e:?}")),
@@ -285,6 +342,14 @@ fn main() -> ! {
         fail(format_args!("filter cost: {e:?}"));
     }
     let stack_bytes = stack::high_water();
+    let (burst_gap, burst_wrap) = burst_costs(&scans, &mut conv, row, &timer, &row_instructions);
+    let mut input = [0u8; PIXELS];
+    let t0 = timer.now();
+    let taken = conv.take_turn(&mut input);
+    let take_instructions = instructions(u64::from(Timer::ticks(t0, timer.now())));
+    if !matches!(taken, Ok(Some(_))) {
+        fail(format_args!("take after the burst turns: {taken:?}"));
+    }
     let costs = &costs[..scans.count];
     for (s, n) in costs.iter().enumerate() {
         hprintln!(
@@ -304,6 +369,16 @@ fn main() -> ! {
     let same = costs.iter().all(|c| *c == costs[0]);
     hprintln!("cost data-independent={}", if same { "yes" } else { "no" });
     hprintln!("cost filter predict+update={}", filter_instructions);
+    let row_max = row_instructions.iter().max().copied().unwrap_or(0);
+    let row_mean = row_instructions.iter().sum::<u64>() / 400;
+    hprintln!(
+        "cost row mean={} max={} gap-burst={} wrap-burst={} take={}",
+        row_mean,
+        row_max,
+        burst_gap,
+        burst_wrap,
+        take_instructions
+    );
     hprintln!("stack high-water={} bytes", stack_bytes);
     hprintln!("PASS");
     debug::exit(debug::EXIT_SUCCESS);

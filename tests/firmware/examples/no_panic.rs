@@ -28,7 +28,8 @@ const ROW_BYTES: usize = GEOMETRY.row_bytes();
 
 static mut ARENA: Arena<MICRO_ARENA_BYTES> = Arena::new();
 static mut ROWS: [u8; stream_row_buffer_len(&GEOMETRY)] = [0; stream_row_buffer_len(&GEOMETRY)];
-static mut IMAGE: [u8; 64 * 64] = [0; 64 * 64];
+/// The two Cartesian images: the turn being written, the last complete one.
+static mut IMAGE: [u8; 2 * 64 * 64] = [0; 2 * 64 * 64];
 /// Filled by the radar interface's DMA in a real integration.
 static mut DMA_ROW: [u8; ROW_BYTES] = [0; ROW_BYTES];
 /// The latest pose (p, then q as w, x, y, z), for the rest of the ECU.
@@ -95,7 +96,12 @@ fn main() -> ! {
     loop {
         // SAFETY: the DMA buffer is only read here, between transfers.
         let raw: &[u8] = black_box(unsafe { &*addr_of_mut!(DMA_ROW) });
-        let pushed = AzimuthRow::parse(raw, &GEOMETRY).and_then(|row| net.push_row(&mut conv, row));
+        // The split an interrupt-driven firmware uses: ingest the row, then
+        // stage a complete turn and run the network on it.
+        let pushed = AzimuthRow::parse(raw, &GEOMETRY)
+            .and_then(|row| conv.push(row))
+            .and_then(|_| net.stage_turn(&mut conv))
+            .and_then(|staged| staged.map(|_| net.run_staged()).transpose());
         match pushed {
             Ok(Some(pose)) => {
                 // Odometry from the vehicle bus (opaque to the optimizer).
