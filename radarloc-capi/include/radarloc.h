@@ -145,7 +145,8 @@ typedef struct {
   uint32_t turns_published;
   // Published turns staged by `radarloc_take_turn` (or `radarloc_push_row`).
   uint32_t turns_taken;
-  // Published turns replaced by a newer one before they were taken.
+  // Published turns never taken: replaced by a newer one, or discarded
+  // by `radarloc_reset`.
   uint32_t turns_dropped;
   // Turns dropped for more than 4 missing rows in a run.
   uint32_t turns_torn;

@@ -88,7 +88,7 @@ fn streaming_equals_whole_scan_on_fixtures() {
             let mut rows = vec![0; stream_row_buffer_len(lut.geometry())];
             let mut image = vec![0; 2 * grid.pixels()];
             let mut conv = StreamingConverter::new(lut, crossover, &mut rows, &mut image).unwrap();
-            for scan in &scans {
+            for (complete_before, scan) in (0u32..).zip(&scans) {
                 let whole = convert(&lut, scan, crossover).unwrap();
                 let mut complete = 0;
                 for row in scan.rows() {
@@ -101,7 +101,13 @@ fn streaming_equals_whole_scan_on_fixtures() {
                     conv.image() == &whole.image[..],
                     "W={w} crossover={crossover}: streaming differs"
                 );
-                assert_eq!(*conv.report(), whole.report);
+                // The stream numbers its turns; a whole scan has none.
+                assert_eq!(conv.report().sequence, complete_before + 1);
+                let numbered = radarloc_core::polar::TurnReport {
+                    sequence: 0,
+                    ..*conv.report()
+                };
+                assert_eq!(numbered, whole.report);
                 assert!(whole.report.is_nominal());
             }
         }

@@ -37,6 +37,16 @@
 //! most one image, whatever the rows hold.
 
 use super::lut::{LutEntry, PolarLut, Sample, IMAGES};
+
+/// One entry of an image's order, as the walk sees it.
+enum Step {
+    /// Past the table's end.
+    End,
+    /// An entry the walk does not write for this image.
+    Skip,
+    /// A pixel the walk writes, and where it samples.
+    Walk(Sample),
+}
 use super::placement::MAX_FILL;
 use super::placement::{place, slot_of, Placement};
 use super::report::TurnReport;
@@ -449,41 +459,44 @@ impl<'l, 'b> StreamingConverter<'l, 'b> {
         let n = self.lut.len();
         for (i, image) in IMAGES.iter().enumerate() {
             let mut t = self.cursor.get(i).copied().unwrap_or(n);
-            if k == 0 {
-                // Entries between row −1 and row 0: now (zero below row 0)
-                // or, with crossover, at the end of the turn.
-                while let Some((e, s)) = self
-                    .next(image, i, t)
-                    .filter(|(e, s)| s.row < 0 || !self.walks(*e, i))
-                {
-                    if !self.crossover {
-                        self.write(e, i, &s, k, current);
+            // Entries the walk does not write (a repeated image of a pixel on
+            // a diagonal or axis, an exception) are passed over without
+            // computing where they sample: most of the turn's boundary
+            // entries are such, and decoding them cost row 0 and the last
+            // row 3× a mean row on a Cortex-M4.
+            loop {
+                let sample = match self.step(image, i, t) {
+                    Step::End => break,
+                    Step::Skip => {
+                        t += 1;
+                        continue;
                     }
-                    t += 1;
+                    Step::Walk(s) => s,
+                };
+                if k == 0 && sample.row < 0 {
+                    // Between row −1 and row 0: now (zero below row 0) or,
+                    // with crossover, at the end of the turn.
+                    if !self.crossover {
+                        self.put(&sample, k, current);
+                    }
+                } else if k == last || sample.row < i32::from(k) {
+                    // Final now; at the last row, what is left lies between
+                    // it and row 0 / zero.
+                    self.put(&sample, k, current);
+                } else {
+                    break;
                 }
+                t += 1;
+            }
+            if k == 0 {
                 if let Some(d) = self.deferred.get_mut(i) {
                     *d = t;
                 }
-            } else {
-                while let Some((e, s)) = self
-                    .next(image, i, t)
-                    .filter(|(e, s)| s.row < i32::from(k) || !self.walks(*e, i))
-                {
-                    self.write(e, i, &s, k, current);
-                    t += 1;
-                }
             }
-            if k == last {
-                // What is left lies between the last row and row 0 / zero.
-                while let Some((e, s)) = self.next(image, i, t) {
-                    self.write(e, i, &s, k, current);
-                    t += 1;
-                }
-                if self.crossover {
-                    for t0 in 0..self.deferred.get(i).copied().unwrap_or(0) {
-                        if let Some((e, s)) = self.next(image, i, t0) {
-                            self.write(e, i, &s, k, current);
-                        }
+            if k == last && self.crossover {
+                for t0 in 0..self.deferred.get(i).copied().unwrap_or(0) {
+                    if let Step::Walk(s) = self.step(image, i, t0) {
+                        self.put(&s, k, current);
                     }
                 }
             }
@@ -492,6 +505,21 @@ impl<'l, 'b> StreamingConverter<'l, 'b> {
             }
         }
         self.convert_exceptions(k, current);
+    }
+
+    /// Entry `t` of image `i`'s order: past the end, not walked, or walked
+    /// and where it samples.
+    fn step(&self, image: &super::lut::Image, i: usize, t: usize) -> Step {
+        let Some(e) = self.lut.entry_in_order(image, t) else {
+            return Step::End;
+        };
+        if !self.walks(e, i) {
+            return Step::Skip;
+        }
+        match self.lut.sample(e, i, self.crossover) {
+            Some(s) => Step::Walk(s),
+            None => Step::Skip,
+        }
     }
 
     /// Whether the walk writes image `i` of `e` (a distinct pixel, not an
@@ -523,19 +551,6 @@ impl<'l, 'b> StreamingConverter<'l, 'b> {
             if ready == k {
                 self.put(&s, k, current);
             }
-        }
-    }
-
-    /// Entry `t` of image `i`'s order and where it samples.
-    fn next(&self, image: &super::lut::Image, i: usize, t: usize) -> Option<(LutEntry, Sample)> {
-        let e = self.lut.entry_in_order(image, t)?;
-        Some((e, self.lut.sample(e, i, self.crossover)?))
-    }
-
-    /// Writes one pixel if the walk writes image `i` of `e`.
-    fn write(&mut self, e: LutEntry, i: usize, s: &Sample, k: u16, current: Option<&[u8]>) {
-        if self.walks(e, i) {
-            self.put(s, k, current);
         }
     }
 
