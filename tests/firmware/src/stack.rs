@@ -8,13 +8,23 @@ const PAINT: u32 = 0x5AFE_C0DE;
 const MARGIN: usize = 64;
 
 extern "C" {
-    // cortex-m-rt: the end of .bss/.uninit (the stack's floor) and its top.
+    // cortex-m-rt: the end of .bss/.uninit (the stack's floor) and its top;
+    // on the STM32F405 the stack sits in the CCM above `.ccmram`.
+    #[cfg(not(board_stm32f405))]
     static __sheap: u32;
+    #[cfg(board_stm32f405)]
+    static __eccmram: u32;
     static _stack_start: u32;
 }
 
+#[cfg(not(board_stm32f405))]
 fn floor() -> usize {
     addr_of!(__sheap) as usize
+}
+
+#[cfg(board_stm32f405)]
+fn floor() -> usize {
+    addr_of!(__eccmram) as usize
 }
 
 fn top() -> usize {
