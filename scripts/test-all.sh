@@ -11,6 +11,10 @@ for target in thumbv7em-none-eabihf thumbv8m.main-none-eabihf riscv32imac-unknow
 done
 # The DSP convolution (SXTB16/SMLAD) of Armv7E-M.
 cargo build -p radarloc-core --release --target thumbv7em-none-eabihf --features dsp
+# The core and the C library for Cortex-R5F (TI AWR2944 / AM273x class
+# radar SoCs): rustup has no prebuilt armv7r-none-eabihf library here, so
+# the nightly toolchain builds `core` from source (rust-src).
+bash scripts/r5f.sh
 
 # Host unit tests, doc tests and the cross-crate suites (the test profile is
 # optimized, with overflow checks on), and the bounded stable-Rust fuzz

@@ -20,7 +20,10 @@ fn status_name_takes_any_int() {
     assert_eq!(name(-6), "RADARLOC_ERROR_ROW_LENGTH");
     assert_eq!(name(-10), "RADARLOC_ERROR_FILTER_INPUT");
     assert_eq!(name(-11), "RADARLOC_ERROR_NOT_CALIBRATED");
-    for s in [-42, 2, 100, 1_000_000, i32::MIN, i32::MAX, -12] {
+    assert_eq!(name(2), "RADARLOC_TURN_READY");
+    assert_eq!(name(3), "RADARLOC_NO_TURN");
+    assert_eq!(name(-12), "RADARLOC_ERROR_NOTHING_STAGED");
+    for s in [-42, 4, 100, 1_000_000, i32::MIN, i32::MAX, -13] {
         assert_eq!(name(s), "unknown", "{s}");
     }
 }

@@ -19,13 +19,24 @@ fn main() {
     } else if stm32f405 {
         println!("cargo:rustc-cfg=board_stm32f405");
         include_bytes!("memory-stm32f405.x")
+    } else if std::env::var_os("CARGO_FEATURE_BOARD_STM32H743").is_some() {
+        include_bytes!("memory-stm32h743.x")
+    } else if std::env::var_os("CARGO_FEATURE_BOARD_S32K344").is_some() {
+        include_bytes!("memory-s32k344.x")
     } else {
         include_bytes!("memory-mps2.x")
     };
     let out = PathBuf::from(std::env::var_os("OUT_DIR").unwrap_or_default());
     std::fs::write(out.join("memory.x"), memory).unwrap_or_default();
     println!("cargo:rustc-link-search={}", out.display());
-    for f in ["memory-mps2.x", "memory-an505.x", "memory-stm32f405.x", "memory-stm32f405-qemu.x"] {
+    for f in [
+        "memory-mps2.x",
+        "memory-an505.x",
+        "memory-stm32f405.x",
+        "memory-stm32f405-qemu.x",
+        "memory-stm32h743.x",
+        "memory-s32k344.x",
+    ] {
         println!("cargo:rerun-if-changed={f}");
     }
     for f in ["golden/scans.bin", "golden/golden.bin", "models/micro.rlm"] {

@@ -94,7 +94,13 @@ pub(crate) fn place(azimuths: u16, last: Option<u16>, slot: u16, newer: bool) ->
         return Placement::Open;
     };
     let n = u32::from(azimuths);
-    let d = (u32::from(slot) + n - u32::from(last) % n) % n;
+    // A checked geometry has ≥ 2 azimuths; 0 would only divide by zero.
+    let Some(d) = (u32::from(slot) + n)
+        .checked_sub(u32::from(last).checked_rem(n).unwrap_or(0))
+        .and_then(|x| x.checked_rem(n))
+    else {
+        return Placement::Open;
+    };
     if d == 0 && !newer {
         Placement::Duplicate
     } else if d != 0 && n - d <= u32::from(REORDER_WINDOW) && !newer {

@@ -109,9 +109,10 @@ pub struct IngestCounters {
 /// ```
 /// use radarloc_core::polar::{builtin, stream_image_buffer_len, stream_row_buffer_len, AzimuthRow, Progress, StreamingConverter};
 /// use radarloc_core::ScanGeometry;
-/// let lut = builtin::GRID_256_0_5;
+/// const LUT: radarloc_core::polar::PolarLut<'static> = builtin::GRID_256_0_5;
+/// let lut = LUT;
 /// let mut rows = [0u8; stream_row_buffer_len(&ScanGeometry::CTS350X)];
-/// let mut images = [0u8; stream_image_buffer_len(lut.grid())];
+/// let mut images = [0u8; stream_image_buffer_len(LUT.grid())];
 /// let mut conv = StreamingConverter::new(lut, true, &mut rows, &mut images)?;
 /// let power = [0u8; 3768];
 /// for k in 0..400u16 {
@@ -273,7 +274,15 @@ impl<'l, 'b> StreamingConverter<'l, 'b> {
         if !self.unread {
             return Ok(None);
         }
-        dst.copy_from_slice(self.image());
+        let src = self.image();
+        // Equal by construction; checked so the copy cannot panic.
+        if src.len() != dst.len() {
+            return Err(Error::BufferLength {
+                expected: src.len(),
+                actual: dst.len(),
+            });
+        }
+        dst.copy_from_slice(src);
         self.unread = false;
         self.counters.turns_taken = self.counters.turns_taken.wrapping_add(1);
         Ok(Some(self.front))

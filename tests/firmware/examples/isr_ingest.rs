@@ -110,7 +110,7 @@ fn systick_rate(syst: &mut SYST) -> u64 {
 /// Starts SysTick at the row period (in timer 0's ticks) with its
 /// interrupt enabled; returns its reload.
 fn start_row_interrupt(syst: &mut SYST) -> u32 {
-    let reload = (u64::from(ROW_PERIOD_TICKS) * systick_rate(syst) >> 20) as u32;
+    let reload = ((u64::from(ROW_PERIOD_TICKS) * systick_rate(syst)) >> 20) as u32;
     syst.set_reload(reload - 1);
     syst.clear_current();
     syst.enable_interrupt();
@@ -201,7 +201,8 @@ fn main() -> ! {
         ROW_PERIOD_INSTRUCTIONS,
         TURNS
     );
-    let mut core = cortex_m::Peripherals::take().unwrap_or_else(|| fail(format_args!("peripherals")));
+    let mut core =
+        cortex_m::Peripherals::take().unwrap_or_else(|| fail(format_args!("peripherals")));
     let reload = start_row_interrupt(&mut core.SYST);
 
     let (mut run, mut identical, mut worst_take) = (0u32, 0u32, 0u32);
@@ -267,7 +268,11 @@ fn main() -> ! {
     .unwrap_or_else(|| fail(format_args!("no converter")));
     let delivered = DELIVERED.load(Ordering::Relaxed);
     let worst_interval = WORST_INTERVAL.load(Ordering::Relaxed);
-    hprintln!("isr systick reload={} for {} timer0 ticks", reload, ROW_PERIOD_TICKS);
+    hprintln!(
+        "isr systick reload={} for {} timer0 ticks",
+        reload,
+        ROW_PERIOD_TICKS
+    );
     hprintln!(
         "isr rows delivered={} pushed={} refused={} turns published={} run={} dropped={} torn={} bit-identical={}",
         delivered,

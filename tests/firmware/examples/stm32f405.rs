@@ -156,7 +156,10 @@ fn main() -> ! {
         Err(e) => fail(&mut out, format_args!("converter: {e:?}")),
     };
     let Some(scans) = HostFile::open(c"fixtures/golden/scans.bin") else {
-        fail(&mut out, format_args!("cannot open fixtures/golden/scans.bin"))
+        fail(
+            &mut out,
+            format_args!("cannot open fixtures/golden/scans.bin"),
+        )
     };
     let mut header = [0u8; HEADER_BYTES];
     if !scans.read_exact(&mut header) || header[..4] != *b"RLSC" {
@@ -197,7 +200,10 @@ fn main() -> ! {
             Err(e) => fail(&mut out, format_args!("scan {s}: {e:?}")),
         };
         if let Some(i) = diverged {
-            fail(&mut out, format_args!("scan {s}: first diverging layer is op {i}"));
+            fail(
+                &mut out,
+                format_args!("scan {s}: first diverging layer is op {i}"),
+            );
         }
         let same = pose
             .bits()
@@ -205,7 +211,10 @@ fn main() -> ! {
             .enumerate()
             .all(|(w, got)| golden.pose_word(s, w) == Some(got));
         if !same {
-            fail(&mut out, format_args!("scan {s}: pose differs from the host's"));
+            fail(
+                &mut out,
+                format_args!("scan {s}: pose differs from the host's"),
+            );
         }
         let _ = writeln!(
             out,
