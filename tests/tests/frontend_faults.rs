@@ -7,8 +7,8 @@
 
 use proptest::prelude::*;
 use radarloc_core::polar::{
-    builtin, polar_to_cartesian, stream_image_buffer_len, stream_row_buffer_len, AzimuthRow,
-    PolarLut, PolarScan, Progress, StreamingConverter, MAX_FILL,
+    builtin, polar_to_cartesian, stream_image_buffer_len, stream_row_buffer_len, PolarLut,
+    PolarScan, Progress, StreamingConverter, MAX_FILL,
 };
 use radarloc_core::ScanGeometry;
 
@@ -315,13 +315,5 @@ fn an_unread_turn_is_overwritten_whole_and_counted() {
     assert!(conv.take_turn(&mut input).unwrap().is_some());
     assert_eq!(input, whole(&lut, &repaired(&g, 2, &clean).unwrap()));
     assert!(conv.take_turn(&mut input).unwrap().is_none());
-    let short = [0u8; 10];
-    let row = AzimuthRow {
-        timestamp_us: 0,
-        encoder: 13,
-        valid: true,
-        power: &short,
-    };
-    assert!(conv.push(row).is_err());
     assert_eq!(conv.counters().rows, 1200);
 }

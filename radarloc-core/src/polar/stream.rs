@@ -81,6 +81,23 @@ pub enum Progress {
     Complete,
 }
 
+/// Whether a turn through `lut` writes every pixel of the image: each
+/// pixel's distinct images all sample somewhere (the walk writes them, or
+/// their exception does), and together they are all the pixels.
+fn covers_every_pixel(lut: &PolarLut<'_>, crossover: bool) -> bool {
+    let mut written = 0usize;
+    for &e in lut.entries() {
+        let distinct = lut.distinct(e);
+        for i in (0..IMAGES.len()).filter(|i| distinct & (1 << i) != 0) {
+            if lut.sample(e, i, crossover).is_none() {
+                return false;
+            }
+            written += 1;
+        }
+    }
+    written == lut.grid().pixels()
+}
+
 /// Counts over the converter's life (since [`StreamingConverter::new`]).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct IngestCounters {
@@ -162,6 +179,11 @@ pub struct StreamingConverter<'l, 'b> {
     /// are kept, so a push copies 1.6 KB of a 3.8 KB Navtech row (the
     /// copies were half the conversion's instructions on a Cortex-M4).
     bins_read: usize,
+    /// Every turn writes every pixel (the table reaches all of them), so a
+    /// new turn need not clear its image: the clear was a sixth of the
+    /// first row's cost on a Cortex-M4. A torn turn is never published,
+    /// and the next turn overwrites all it left.
+    covers_every_pixel: bool,
 }
 
 impl<'l, 'b> StreamingConverter<'l, 'b> {
@@ -190,6 +212,7 @@ impl<'l, 'b> StreamingConverter<'l, 'b> {
             });
         }
         let bins_read = lut.bins_read();
+        let covers_every_pixel = covers_every_pixel(&lut, crossover);
         images.fill(0);
         Ok(Self {
             lut,
@@ -209,6 +232,7 @@ impl<'l, 'b> StreamingConverter<'l, 'b> {
             front: TurnReport::default(),
             counters: IngestCounters::default(),
             bins_read,
+            covers_every_pixel,
         })
     }
 
@@ -362,11 +386,13 @@ impl<'l, 'b> StreamingConverter<'l, 'b> {
     /// Starts a turn in the back image.
     fn open_turn(&mut self) {
         let back = self.back;
-        if let Some(img) = self
-            .images
-            .get_mut(back * self.pixels..(back + 1) * self.pixels)
-        {
-            img.fill(0);
+        if !self.covers_every_pixel {
+            if let Some(img) = self
+                .images
+                .get_mut(back * self.pixels..(back + 1) * self.pixels)
+            {
+                img.fill(0);
+            }
         }
         self.cursor = [0; 8];
         self.deferred = [0; 8];

@@ -18,12 +18,12 @@ use core::ptr::addr_of_mut;
 
 use cortex_m_rt::entry;
 use cortex_m_semihosting::{debug, hprintln};
-use radarloc_core::blob::{crc32, Crc32};
+use radarloc_core::blob::crc32;
 use radarloc_core::filter::{FilterConfig, FixNoise, Odometry, PoseFilter};
 use radarloc_core::interpreter::{Interpreter, Model};
 use radarloc_core::model::{Arena, Stage, MICRO_ARENA_BYTES};
 use radarloc_core::polar::{builtin, stream_row_buffer_len, Progress, StreamingConverter};
-use radarloc_core::{LayerOutput, ScanGeometry};
+use radarloc_core::ScanGeometry;
 use radarloc_firmware::fail;
 use radarloc_firmware::timer::{instructions, Timer};
 use radarloc_firmware::vectors::{Golden, Scans, ROW_META};
@@ -70,20 +70,6 @@ static mut ROW: [u8; ROW_BYTES] = [0; ROW_BYTES];
 #[panic_handler]
 fn panic(info: &core::panic::PanicInfo<'_>) -> ! {
     fail(format_args!("panic: {info}"))
-}
-
-/// CRC-32 of one op's output: int8 bytes, or the f32s little-endian.
-fn checksum(out: LayerOutput<'_>) -> u32 {
-    match out {
-        LayerOutput::Int8(v) => crc32(bytemuck::cast_slice(v)),
-        LayerOutput::F32(v) => {
-            let mut c = Crc32::new();
-            for x in v {
-                c.update(&x.to_le_bytes());
-            }
-            c.finish()
-        }
-    }
 }
 
 /// With `--features mutate`, op 37's expected checksum is flipped in one
@@ -221,7 +207,7 @@ fn main() -> ! {
                 .unwrap_or_else(|e| fail(format_args!("scan {s} row {k}: {e:?}")));
             let result = net.push_row_with(&mut conv, azimuth, |i, _, out| {
                 layers += 1;
-                let got = checksum(out);
+                let got = radarloc_firmware::checksum(out);
                 let want = golden.layer(s, i).map_or(!got, |w| w ^ mutation(i));
                 if got != want && diverged.is_none() {
                     diverged = Some((i, got, want));

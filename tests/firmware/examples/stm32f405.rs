@@ -21,13 +21,12 @@ use core::ptr::addr_of_mut;
 
 use cortex_m_rt::entry;
 use cortex_m_semihosting::{debug, nr, syscall};
-use radarloc_core::blob::{crc32, Crc32};
 use radarloc_core::interpreter::{Interpreter, Model};
 use radarloc_core::model::{Arena, MICRO_ARENA_BYTES};
 use radarloc_core::polar::{
     builtin, stream_image_buffer_len, stream_row_buffer_len, Progress, StreamingConverter,
 };
-use radarloc_core::{LayerOutput, ScanGeometry};
+use radarloc_core::ScanGeometry;
 use radarloc_firmware::vectors::{Golden, HEADER_BYTES, ROW_META};
 use radarloc_firmware::{BLOB, GOLDEN};
 use stm32f4::stm32f405;
@@ -106,19 +105,6 @@ impl HostFile {
     }
 }
 
-fn checksum(out: LayerOutput<'_>) -> u32 {
-    match out {
-        LayerOutput::Int8(v) => crc32(bytemuck::cast_slice(v)),
-        LayerOutput::F32(v) => {
-            let mut c = Crc32::new();
-            for x in v {
-                c.update(&x.to_le_bytes());
-            }
-            c.finish()
-        }
-    }
-}
-
 #[entry]
 fn main() -> ! {
     let Some(dp) = stm32f405::Peripherals::take() else {
@@ -190,7 +176,7 @@ fn main() -> ! {
         }
         let mut diverged = None;
         let pose = net.run_staged_with(|i, _, layer| {
-            let got = checksum(layer);
+            let got = radarloc_firmware::checksum(layer);
             if golden.layer(s, i) != Some(got) && diverged.is_none() {
                 diverged = Some(i);
             }

@@ -18,6 +18,21 @@ pub static SCANS: &[u8] = include_bytes!("../../../fixtures/golden/scans.bin");
 /// `fixtures/golden/golden.bin`.
 pub static GOLDEN: &[u8] = include_bytes!("../../../fixtures/golden/golden.bin");
 
+/// CRC-32 of one op's output: int8 bytes, or the f32s little-endian.
+pub fn checksum(out: radarloc_core::LayerOutput<'_>) -> u32 {
+    use radarloc_core::blob::{crc32, Crc32};
+    match out {
+        radarloc_core::LayerOutput::Int8(v) => crc32(bytemuck::cast_slice(v)),
+        radarloc_core::LayerOutput::F32(v) => {
+            let mut c = Crc32::new();
+            for x in v {
+                c.update(&x.to_le_bytes());
+            }
+            c.finish()
+        }
+    }
+}
+
 /// Prints `FAIL <what>` on the host's console, ends QEMU with a failure
 /// status and stops.
 pub fn fail(what: core::fmt::Arguments<'_>) -> ! {
