@@ -55,6 +55,14 @@
 // timestamp µs, u16 LE encoder angle, u8 valid flag (255), 3768 power bytes.
 #define RADARLOC_ROW_BYTES 3779
 
+// Bytes of the first arena region of [`radarloc_micro_init_split`] (on an
+// STM32F405/407: in SRAM).
+#define RADARLOC_MICRO_ARENA_FIRST_BYTES 73728
+
+// Bytes of the second arena region of [`radarloc_micro_init_split`] (on an
+// STM32F405/407: in the CCM).
+#define RADARLOC_MICRO_ARENA_SECOND_BYTES 32768
+
 // Bytes of a `radarloc_filter`.
 #define RADARLOC_FILTER_BYTES 256
 
@@ -225,6 +233,25 @@ radarloc_status radarloc_micro_init(radarloc_context *ctx,
                                     size_t arena_len,
                                     uint8_t *work,
                                     size_t work_len);
+
+// [`radarloc_micro_init`] with the arena in two memories
+// (`radarloc_core::model::MICRO_ARENA_SPLIT`): `arena_first` of
+// `RADARLOC_MICRO_ARENA_FIRST_BYTES` and `arena_second` of
+// `RADARLOC_MICRO_ARENA_SECOND_BYTES`, e.g. SRAM and the CCM of an
+// STM32F405/407, leaving 52 KiB of its SRAM to the rest of the firmware.
+// The same bits as one arena.
+//
+// # Safety
+// As for [`radarloc_micro_init`], for both arena regions.
+radarloc_status radarloc_micro_init_split(radarloc_context *ctx,
+                                          const uint8_t *blob,
+                                          size_t blob_len,
+                                          int8_t *arena_first,
+                                          size_t first_len,
+                                          int8_t *arena_second,
+                                          size_t second_len,
+                                          uint8_t *work,
+                                          size_t work_len);
 
 // The arena and work-buffer bytes [`radarloc_init`] needs for `blob`
 // (validated completely, as `radarloc_init` will): written to

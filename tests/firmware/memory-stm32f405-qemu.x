@@ -8,9 +8,10 @@
  * SRAM (SRAM1 112 KiB + SRAM2 16 KiB, contiguous) at 0x2000_0000, 64 KiB
  * core-coupled RAM at 0x1000_0000 (CPU only: no DMA reaches it).
  *
- * SRAM holds .data, .bss (the 104 KiB activation arena) and the DMA row
- * buffer; the CCM holds the stack and `.ccmram`: the converter's rows and
- * two images, which only the CPU touches. */
+ * SRAM holds .data and .bss: in examples/stm32f405 the arena's first
+ * 72 KiB and the DMA row buffer; the CCM holds `.ccmram` (the arena's other
+ * 32 KiB, the converter's rows and two images: only the CPU touches them)
+ * and the stack above it. */
 MEMORY
 {
   FLASH : ORIGIN = 0x08000000, LENGTH = 1M

@@ -3,9 +3,10 @@
 //! fixture scans; and the three entry points (image, whole scan, pushed
 //! rows) give the same pose bits.
 
-use radarloc_core::interpreter::{Interpreter, Model};
+use radarloc_core::interpreter::{Interpreter, Model, MICRO_SPLIT_PLAN};
 use radarloc_core::model::{
-    MICRO, MICRO_ARENA_BYTES, MICRO_GRAPH, PAPER, PAPER_ARENA_BYTES, PAPER_GRAPH,
+    MICRO, MICRO_ARENA_BYTES, MICRO_ARENA_FIRST_BYTES, MICRO_ARENA_SECOND_BYTES, MICRO_GRAPH,
+    PAPER, PAPER_ARENA_BYTES, PAPER_GRAPH,
 };
 use radarloc_core::polar::{stream_row_buffer_len, StreamingConverter};
 use radarloc_core::ScanGeometry;
@@ -40,6 +41,37 @@ fn micro_core_equals_integer_reference_on_every_layer() {
             assert_eq!(pose.log_q.map(f32::to_bits), raw.log_q.map(f32::to_bits));
         }
     }
+}
+
+/// The arena split over two memories (the STM32F405's SRAM and CCM) gives
+/// the very bytes of one arena on every layer, and a second region too
+/// small is refused.
+#[test]
+fn a_split_arena_gives_the_same_bits_on_every_layer() {
+    let images = fixture_images(&MICRO, 4);
+    let q = seeded_quant_model(MICRO, 1, &images);
+    let blob = write_blob(&q).unwrap();
+    let model = Model::micro(&blob).unwrap();
+    let split = model.with_plan(MICRO_SPLIT_PLAN).unwrap();
+    let mut first = vec![0i8; MICRO_ARENA_FIRST_BYTES];
+    let mut second = vec![0i8; MICRO_ARENA_SECOND_BYTES];
+    let mut net = Interpreter::new_split(split, &mut first, &mut second).unwrap();
+    for (i, image) in images.iter().enumerate() {
+        let (one, pose) = core_layers(model, image);
+        let mut two = Vec::new();
+        let pose2 = net
+            .run_image_with(image, |_, _, out| {
+                two.push(radarloc_tests::core_layer_bytes(out))
+            })
+            .unwrap();
+        assert_layers_equal(&MICRO_GRAPH, &two, &one, &format!("split arena, scan {i}"));
+        assert_eq!(pose.bits(), pose2.bits());
+    }
+    let mut small = vec![0i8; MICRO_ARENA_SECOND_BYTES - 1];
+    assert!(matches!(
+        Interpreter::new_split(split, &mut first, &mut small),
+        Err(radarloc_core::Error::ArenaTooSmall { .. })
+    ));
 }
 
 #[test]

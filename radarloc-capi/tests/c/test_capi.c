@@ -280,6 +280,20 @@ int main(int argc, char **argv) {
   CHECK(radarloc_reset(&ctx) == RADARLOC_OK, "reset");
   CHECK(radarloc_get_pose(&ctx, &pose) == RADARLOC_ERROR_NO_POSE, "after reset");
 
+  /* The arena in two memories (SRAM + CCM on an STM32F405): the same bits. */
+  {
+    static radarloc_context ctx3;
+    static int8_t first[RADARLOC_MICRO_ARENA_FIRST_BYTES] __attribute__((aligned(8)));
+    static int8_t second[RADARLOC_MICRO_ARENA_SECOND_BYTES] __attribute__((aligned(8)));
+    static uint8_t work3[RADARLOC_MICRO_WORK_BYTES];
+    CHECK(radarloc_micro_init_split(&ctx3, blob, blob_len, first, sizeof first, second, sizeof second - 1, work3,
+                                    sizeof work3) == RADARLOC_ERROR_BUFFER_TOO_SMALL,
+          "split: small second region");
+    s = radarloc_micro_init_split(&ctx3, blob, blob_len, first, sizeof first, second, sizeof second, work3, sizeof work3);
+    CHECK(s == RADARLOC_OK, "split init: %s", radarloc_status_name(s));
+    for (uint32_t sc = 0; sc < count; sc++) run_scan(&ctx3, scans, golden, sc);
+  }
+
   /* radarloc_init: any compiled network, sized by radarloc_required_sizes. */
   size_t need_arena = 0, need_work = 0;
   CHECK(radarloc_required_sizes(damaged, blob_len, &need_arena, &need_work) == RADARLOC_ERROR_BLOB_CORRUPT &&
@@ -301,7 +315,7 @@ int main(int argc, char **argv) {
   run_scan(&ctx2, scans, golden, count - 1);
   free(arena2);
   free(work2);
-  printf("PASS: C API, %u scans (radarloc_micro_init), 1 scan (radarloc_init)\n", count);
+  printf("PASS: C API, %u scans (radarloc_micro_init, radarloc_micro_init_split), 1 scan (radarloc_init)\n", count);
   free(damaged);
   free(blob);
   free(scans);

@@ -383,7 +383,88 @@ pub unsafe extern "C" fn radarloc_micro_init(
         rows: ROWS_BYTES,
     };
     // SAFETY: forwarded caller contract; the lengths were checked above.
-    unsafe { bind(ctx, model, &builtin::GRID_64_1_5, arena, work, sizes) }
+    unsafe {
+        bind(
+            ctx,
+            model,
+            &builtin::GRID_64_1_5,
+            ArenaPointers::One(arena),
+            work,
+            sizes,
+        )
+    }
+}
+
+/// Bytes of the first arena region of [`radarloc_micro_init_split`] (on an
+/// STM32F405/407: in SRAM).
+pub const RADARLOC_MICRO_ARENA_FIRST_BYTES: usize = 73_728;
+/// Bytes of the second arena region of [`radarloc_micro_init_split`] (on an
+/// STM32F405/407: in the CCM).
+pub const RADARLOC_MICRO_ARENA_SECOND_BYTES: usize = 32_768;
+const _: () = assert!(RADARLOC_MICRO_ARENA_FIRST_BYTES == crate::model::MICRO_ARENA_FIRST_BYTES);
+const _: () = assert!(RADARLOC_MICRO_ARENA_SECOND_BYTES == crate::model::MICRO_ARENA_SECOND_BYTES);
+
+/// [`radarloc_micro_init`] with the arena in two memories
+/// (`radarloc_core::model::MICRO_ARENA_SPLIT`): `arena_first` of
+/// `RADARLOC_MICRO_ARENA_FIRST_BYTES` and `arena_second` of
+/// `RADARLOC_MICRO_ARENA_SECOND_BYTES`, e.g. SRAM and the CCM of an
+/// STM32F405/407, leaving 52 KiB of its SRAM to the rest of the firmware.
+/// The same bits as one arena.
+///
+/// # Safety
+/// As for [`radarloc_micro_init`], for both arena regions.
+#[no_mangle]
+pub unsafe extern "C" fn radarloc_micro_init_split(
+    ctx: *mut radarloc_context,
+    blob: *const u8,
+    blob_len: usize,
+    arena_first: *mut i8,
+    first_len: usize,
+    arena_second: *mut i8,
+    second_len: usize,
+    work: *mut u8,
+    work_len: usize,
+) -> radarloc_status {
+    if ctx.is_null()
+        || blob.is_null()
+        || arena_first.is_null()
+        || arena_second.is_null()
+        || work.is_null()
+    {
+        return RADARLOC_ERROR_NULL;
+    }
+    if first_len < RADARLOC_MICRO_ARENA_FIRST_BYTES
+        || second_len < RADARLOC_MICRO_ARENA_SECOND_BYTES
+        || work_len < RADARLOC_MICRO_WORK_BYTES
+    {
+        return RADARLOC_ERROR_BUFFER_TOO_SMALL;
+    }
+    // SAFETY: forwarded caller contract.
+    let blob = match unsafe { blob_slice(blob, blob_len) } {
+        Ok(b) => b,
+        Err(e) => return e,
+    };
+    let model =
+        match Model::micro(blob).and_then(|m| m.with_plan(crate::interpreter::MICRO_SPLIT_PLAN)) {
+            Ok(model) => model,
+            Err(e) => return e.into(),
+        };
+    let sizes = Sizes {
+        arena: RADARLOC_MICRO_ARENA_BYTES,
+        work: RADARLOC_MICRO_WORK_BYTES,
+        rows: ROWS_BYTES,
+    };
+    // SAFETY: forwarded caller contract; the lengths were checked above.
+    unsafe {
+        bind(
+            ctx,
+            model,
+            &builtin::GRID_64_1_5,
+            ArenaPointers::Two(arena_first, arena_second),
+            work,
+            sizes,
+        )
+    }
 }
 
 /// The arena and work-buffer bytes [`radarloc_init`] needs for `blob`
@@ -455,7 +536,7 @@ pub unsafe extern "C" fn radarloc_init(
         return RADARLOC_ERROR_BUFFER_TOO_SMALL;
     }
     // SAFETY: forwarded caller contract; the lengths were checked above.
-    unsafe { bind(ctx, model, lut, arena, work, sizes) }
+    unsafe { bind(ctx, model, lut, ArenaPointers::One(arena), work, sizes) }
 }
 
 /// What a context's buffers must hold.
@@ -510,23 +591,34 @@ unsafe fn bind(
     ctx: *mut radarloc_context,
     model: Model<'static, 'static>,
     lut: &'static PolarLut<'static>,
-    arena: *mut i8,
+    arena: ArenaPointers,
     work: *mut u8,
     sizes: Sizes,
 ) -> radarloc_status {
     // SAFETY: non-NULL and valid for these lengths, exclusive for the
     // context's lifetime (caller). Any earlier context on the same buffers
     // is overwritten below.
-    let (arena, work) = unsafe {
-        (
-            core::slice::from_raw_parts_mut(arena, sizes.arena),
-            core::slice::from_raw_parts_mut(work, sizes.work),
-        )
-    };
+    let work = unsafe { core::slice::from_raw_parts_mut(work, sizes.work) };
     let Some((rows, image)) = work.split_at_mut_checked(sizes.rows) else {
         return RADARLOC_ERROR_INTERNAL;
     };
-    let state = Interpreter::new(model, arena).and_then(|net| {
+    // SAFETY: as for `work`.
+    let net = unsafe {
+        match arena {
+            ArenaPointers::One(p) => {
+                Interpreter::new(model, core::slice::from_raw_parts_mut(p, sizes.arena))
+            }
+            ArenaPointers::Two(first, second) => {
+                let plan = model.plan();
+                Interpreter::new_split(
+                    model,
+                    core::slice::from_raw_parts_mut(first, plan.split),
+                    core::slice::from_raw_parts_mut(second, plan.size - plan.split),
+                )
+            }
+        }
+    };
+    let state = net.and_then(|net| {
         StreamingConverter::new(*lut, true, rows, image).map(|conv| Inner {
             magic: MAGIC,
             net,
@@ -544,6 +636,13 @@ unsafe fn bind(
         }
         Err(e) => e.into(),
     }
+}
+
+/// The caller's arena: one buffer, or two for a split plan.
+#[derive(Clone, Copy)]
+enum ArenaPointers {
+    One(*mut i8),
+    Two(*mut i8, *mut i8),
 }
 
 /// A raw row as a slice, its length checked first (a slice longer than

@@ -83,6 +83,12 @@ pub static PAPER_PRESET: CompiledPreset = CompiledPreset {
     lut: &crate::polar::builtin::GRID_224_0_5,
 };
 
+static MICRO_SPLIT_PLAN_STATIC: ArenaPlan<{ MICRO_SIZE.1 }> = crate::model::MICRO_ARENA_SPLIT;
+
+/// MICRO's arena plan in two regions ([`crate::model::MICRO_ARENA_SPLIT`]),
+/// for [`Model::with_plan`] and [`Interpreter::new_split`].
+pub static MICRO_SPLIT_PLAN: PlanView<'static> = MICRO_SPLIT_PLAN_STATIC.view();
+
 /// Every compiled preset, the table [`Model::open`] searches by fingerprint.
 pub static COMPILED_PRESETS: [&CompiledPreset; 2] = [&MICRO_PRESET, &PAPER_PRESET];
 
@@ -147,7 +153,7 @@ enum Source<'i> {
 #[derive(Debug)]
 pub struct Interpreter<'g, 'b, 'a> {
     model: Model<'g, 'b>,
-    arena: &'a mut [i8],
+    arena: operands::Regions<'a>,
     p_norm: [f32; 3],
     log_q: [f32; 3],
     /// The input buffer holds a turn [`Self::stage_turn`] took.
@@ -168,7 +174,35 @@ impl<'g, 'b, 'a> Interpreter<'g, 'b, 'a> {
         }
         Ok(Self {
             model,
-            arena,
+            arena: operands::Regions::one(arena),
+            p_norm: [0.0; 3],
+            log_q: [0.0; 3],
+            staged: false,
+        })
+    }
+
+    /// An interpreter over an arena in two memories, for a model whose plan
+    /// is split ([`Model::with_plan`], e.g. with
+    /// [`MICRO_ARENA_SPLIT`](crate::model::MICRO_ARENA_SPLIT)): `first`
+    /// holds the plan's first `split` bytes, `second` the rest. The same
+    /// bits as one arena: only where the buffers live differs.
+    pub fn new_split(
+        model: Model<'g, 'b>,
+        first: &'a mut [i8],
+        second: &'a mut [i8],
+    ) -> Result<Self, Error> {
+        let plan = model.plan();
+        for (needed, actual) in [
+            (plan.split, first.len()),
+            (plan.size - plan.split, second.len()),
+        ] {
+            if actual < needed {
+                return Err(Error::ArenaTooSmall { needed, actual });
+            }
+        }
+        Ok(Self {
+            model,
+            arena: operands::Regions::two(first, second, plan.split),
             p_norm: [0.0; 3],
             log_q: [0.0; 3],
             staged: false,
@@ -215,7 +249,7 @@ impl<'g, 'b, 'a> Interpreter<'g, 'b, 'a> {
     {
         self.check_lut(lut)?;
         let range = self.input_range()?;
-        let input = self.arena.get_mut(range).ok_or(Error::InvalidGraph)?;
+        let input = self.arena.get_mut(range)?;
         let report = polar_to_cartesian(lut, scan, true, bytemuck::cast_slice_mut(input))?;
         Ok((self.run(Source::InPlace, hook)?, report))
     }
@@ -258,7 +292,7 @@ impl<'g, 'b, 'a> Interpreter<'g, 'b, 'a> {
     ) -> Result<Option<TurnReport>, Error> {
         self.check_lut(conv.lut())?;
         let range = self.input_range()?;
-        let input = self.arena.get_mut(range).ok_or(Error::InvalidGraph)?;
+        let input = self.arena.get_mut(range)?;
         let taken = conv.take_turn(bytemuck::cast_slice_mut(input))?;
         if taken.is_some() {
             self.staged = true;
@@ -371,10 +405,7 @@ impl<'g, 'b, 'a> Interpreter<'g, 'b, 'a> {
                 .is_some_and(|b| b.kind == crate::model::BufferKind::Output)
             {
                 let mut out = [0f32; 3];
-                let input = self
-                    .arena
-                    .get(self.range(op.inputs[0])?)
-                    .ok_or(Error::InvalidGraph)?;
+                let input = self.arena.get(self.range(op.inputs[0])?)?;
                 k::fully_connected_f32_out(
                     input,
                     -self.zero_point(op.inputs[0]),
@@ -392,7 +423,7 @@ impl<'g, 'b, 'a> Interpreter<'g, 'b, 'a> {
             }
             let out_range = self.range(op.output)?;
             self.execute(op, &t, source, out_range.clone())?;
-            let out = self.arena.get(out_range).ok_or(Error::InvalidGraph)?;
+            let out = self.arena.get(out_range)?;
             hook(index, op, LayerOutput::Int8(out));
         }
         Pose::from_outputs(
@@ -421,13 +452,13 @@ impl<'g, 'b, 'a> Interpreter<'g, 'b, 'a> {
         let ins = [self.range(a)?, self.range(b)?];
         let per_tensor = k::PerTensorQuant::from(t.quant.get(0).unwrap_or((0, 0)));
         if let (OpKind::Quantize, Source::InPlace) = (op.kind, source) {
-            let input = self.arena.get_mut(out_range).ok_or(Error::InvalidGraph)?;
+            let input = self.arena.get_mut(out_range)?;
             for v in input.iter_mut() {
                 *v = ((*v as u8) ^ 0x80) as i8;
             }
             return Ok(());
         }
-        let (out, [x, y]) = operands::split(self.arena, out_range, ins)?;
+        let (out, [x, y]) = self.arena.split(out_range, ins)?;
         let offsets = |relu| k::OffsetParams::new(za, zo, relu);
         match op.kind {
             OpKind::Quantize => match source {

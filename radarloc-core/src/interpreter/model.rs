@@ -132,12 +132,13 @@ fn check_graph(g: GraphView<'_>) -> Result<(), Error> {
 /// A plan with an offset for every buffer, each int8 buffer inside the
 /// arena it sizes.
 fn check_plan(g: GraphView<'_>, plan: PlanView<'_>) -> Result<(), Error> {
-    if plan.offsets.len() < g.buffer_count() {
+    if plan.offsets.len() < g.buffer_count() || plan.split > plan.size {
         return Err(Error::InvalidGraph);
     }
     for (b, &offset) in g.buffers().iter().zip(plan.offsets) {
         let end = offset.checked_add(b.shape.elems());
-        if b.kind == BufferKind::Int8 && end.is_none_or(|e| e > plan.size) {
+        let crosses = end.is_some_and(|e| offset < plan.split && e > plan.split);
+        if b.kind == BufferKind::Int8 && (end.is_none_or(|e| e > plan.size) || crosses) {
             return Err(Error::InvalidGraph);
         }
     }
@@ -347,6 +348,17 @@ impl<'g, 'b> Model<'g, 'b> {
             });
         }
         Ok(())
+    }
+
+    /// The same model with another arena plan of its graph (e.g. one
+    /// split over two memories, for [`Interpreter::new_split`](super::Interpreter::new_split)),
+    /// checked as [`Self::new`] checks one: an offset for every buffer,
+    /// each inside the arena and none across the split. The caller vouches
+    /// that live buffers do not overlap, as for [`Self::new`]'s plan (the
+    /// compiled plans are tested for it).
+    pub fn with_plan(self, plan: PlanView<'g>) -> Result<Self, Error> {
+        check_plan(self.graph, plan)?;
+        Ok(Self { plan, ..self })
     }
 
     /// The graph.

@@ -44,12 +44,18 @@ impl<const N: usize> Default for Arena<N> {
 }
 
 /// Where each buffer lives in the arena.
+///
+/// A plan may be split in two regions (two memories, e.g. SRAM and a
+/// core-coupled RAM): offsets below `split` are the first region's, the
+/// rest the second's, counted from `split`; no buffer crosses it.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct ArenaPlan<const B: usize> {
     /// Byte offset of buffer `i` (0 for buffers not in the arena).
     pub offsets: [usize; B],
     /// Arena bytes the plan needs.
     pub size: usize,
+    /// Bytes of the first region (`size` for a plan in one region).
+    pub split: usize,
 }
 
 /// An [`ArenaPlan`] borrowed: what a [`Model`](crate::interpreter::Model)
@@ -60,6 +66,8 @@ pub struct PlanView<'p> {
     pub offsets: &'p [usize],
     /// Arena bytes the plan needs.
     pub size: usize,
+    /// Bytes of the first region (`size` for a plan in one region).
+    pub split: usize,
 }
 
 impl<const B: usize> ArenaPlan<B> {
@@ -68,6 +76,7 @@ impl<const B: usize> ArenaPlan<B> {
         PlanView {
             offsets: &self.offsets,
             size: self.size,
+            split: self.split,
         }
     }
 }
@@ -77,8 +86,19 @@ const fn round_up(n: usize) -> usize {
 }
 
 impl<const O: usize, const B: usize> Graph<O, B> {
-    /// The arena plan of this graph.
+    /// The arena plan of this graph, in one region.
     pub const fn plan_arena(&self) -> ArenaPlan<B> {
+        let plan = self.plan_arena_split(usize::MAX);
+        ArenaPlan {
+            split: plan.size,
+            ..plan
+        }
+    }
+
+    /// The arena plan of this graph in two regions: the first `split`
+    /// bytes and the rest (a buffer that would cross `split` starts at it).
+    /// `split` must be a multiple of [`ARENA_ALIGN`].
+    pub const fn plan_arena_split(&self, split: usize) -> ArenaPlan<B> {
         let n = if self.buffer_count() < B {
             self.buffer_count()
         } else {
@@ -138,6 +158,10 @@ impl<const O: usize, const B: usize> Graph<O, B> {
                     }
                     p += 1;
                 }
+                if candidate < split && candidate + size[b] > split {
+                    candidate = split;
+                    moved = true;
+                }
             }
             offsets[b] = candidate;
             placed[b] = true;
@@ -148,6 +172,7 @@ impl<const O: usize, const B: usize> Graph<O, B> {
         ArenaPlan {
             offsets,
             size: total,
+            split: if split < total { split } else { total },
         }
     }
 }

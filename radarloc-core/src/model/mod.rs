@@ -27,6 +27,20 @@ pub const MICRO_ARENA: arena::ArenaPlan<{ MICRO_SIZE.1 }> = MICRO_GRAPH.plan_are
 /// Bytes of MICRO's activation arena (declare `static mut ARENA: Arena<MICRO_ARENA_BYTES>`).
 pub const MICRO_ARENA_BYTES: usize = MICRO_ARENA.size;
 
+/// Bytes of the first region of [`MICRO_ARENA_SPLIT`].
+pub const MICRO_ARENA_FIRST_BYTES: usize = 73_728;
+/// MICRO's arena plan in two regions, for parts whose RAM is in two
+/// memories (the STM32F405/407: 72 KiB of SRAM and 32 KiB of CCM), with
+/// [`Interpreter::new_split`](crate::interpreter::Interpreter::new_split).
+/// No larger than the one-region plan: the split falls where no live
+/// buffer has to cross it.
+pub const MICRO_ARENA_SPLIT: arena::ArenaPlan<{ MICRO_SIZE.1 }> =
+    MICRO_GRAPH.plan_arena_split(MICRO_ARENA_FIRST_BYTES);
+/// Bytes of the second region of [`MICRO_ARENA_SPLIT`].
+pub const MICRO_ARENA_SECOND_BYTES: usize = MICRO_ARENA_SPLIT.size - MICRO_ARENA_FIRST_BYTES;
+const _: () = assert!(MICRO_ARENA_SPLIT.size == MICRO_ARENA_BYTES);
+const _: () = assert!(MICRO_ARENA_SPLIT.split == MICRO_ARENA_FIRST_BYTES);
+
 /// (ops, buffers) of the PAPER graph.
 pub const PAPER_SIZE: (usize, usize) = graph_size(&PAPER);
 /// The PAPER graph type.

@@ -110,3 +110,23 @@ fn presets_pass_the_config_check_and_broken_configs_fail() {
         assert_eq!(cfg.check(), Err(crate::Error::InvalidConfig), "{cfg:?}");
     }
 }
+
+#[test]
+fn the_split_micro_plan_is_valid_and_no_larger() {
+    let plan = MICRO_ARENA_SPLIT;
+    check_plan(&MICRO_GRAPH, &plan);
+    assert_eq!(plan.size, MICRO_ARENA_BYTES);
+    assert_eq!(plan.split, MICRO_ARENA_FIRST_BYTES);
+    assert_eq!(plan.size - plan.split, MICRO_ARENA_SECOND_BYTES);
+    for b in 0..MICRO_GRAPH.buffer_count() {
+        let (start, len) = (plan.offsets[b], MICRO_GRAPH.buffer_bytes(b as u16));
+        if MICRO_GRAPH.lifetime(b as u16).is_some() && len > 0 {
+            assert!(
+                start + len <= plan.split || start >= plan.split,
+                "buffer {b} crosses the split"
+            );
+        }
+    }
+    // A plan in one region has no second region.
+    assert_eq!(MICRO_ARENA.split, MICRO_ARENA.size);
+}

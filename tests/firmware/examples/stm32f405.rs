@@ -2,10 +2,12 @@
 //! part (`memory-stm32f405.x`):
 //!
 //! - flash (0x0800_0000, 1 MiB): code, the blob, the golden vectors' poses;
-//! - SRAM (0x2000_0000, 128 KiB): the 104 KiB activation arena and the DMA
-//!   row buffer (SRAM is what the Ethernet MAC's DMA reaches);
-//! - CCM (0x1000_0000, 64 KiB, CPU only): the stack and the converter's two
-//!   rows and two images (`.ccmram`).
+//! - SRAM (0x2000_0000, 128 KiB): the arena's first 72 KiB and the DMA row
+//!   buffer (SRAM is what the Ethernet MAC's DMA reaches), leaving the rest
+//!   of the SRAM to the rest of the firmware;
+//! - CCM (0x1000_0000, 64 KiB, CPU only): the arena's other 32 KiB
+//!   (`MICRO_ARENA_SPLIT`), the converter's two rows and two images, and
+//!   the stack (`.ccmram`).
 //!
 //! The golden scans arrive a row at a time over semihosting (they are
 //! larger than the part's flash), as rows arrive from the radar: each is
@@ -21,8 +23,8 @@ use core::ptr::addr_of_mut;
 
 use cortex_m_rt::entry;
 use cortex_m_semihosting::{debug, nr, syscall};
-use radarloc_core::interpreter::{Interpreter, Model};
-use radarloc_core::model::{Arena, MICRO_ARENA_BYTES};
+use radarloc_core::interpreter::{Interpreter, Model, MICRO_SPLIT_PLAN};
+use radarloc_core::model::{Arena, MICRO_ARENA_FIRST_BYTES, MICRO_ARENA_SECOND_BYTES};
 use radarloc_core::polar::{
     builtin, stream_image_buffer_len, stream_row_buffer_len, Progress, StreamingConverter,
 };
@@ -36,8 +38,11 @@ const ROW_BYTES: usize = GEOMETRY.row_bytes();
 const ROWS_LEN: usize = stream_row_buffer_len(&GEOMETRY);
 const IMAGES_LEN: usize = stream_image_buffer_len(builtin::GRID_64_1_5.grid());
 
-/// SRAM: the arena.
-static mut ARENA: Arena<MICRO_ARENA_BYTES> = Arena::new();
+/// SRAM: the arena's first region.
+static mut ARENA_FIRST: Arena<MICRO_ARENA_FIRST_BYTES> = Arena::new();
+/// CCM: the arena's second region.
+#[link_section = ".ccmram"]
+static mut ARENA_SECOND: MaybeUninit<Arena<MICRO_ARENA_SECOND_BYTES>> = MaybeUninit::uninit();
 /// SRAM: where the radar interface's DMA leaves a row.
 static mut DMA_ROW: [u8; ROW_BYTES] = [0; ROW_BYTES];
 /// CCM: the converter's previous row and row 0.
@@ -120,20 +125,21 @@ fn main() -> ! {
     // SAFETY: main runs once and there are no interrupt handlers: each
     // buffer is borrowed mutably exactly once; the CCM ones are written
     // before they are read (`MaybeUninit::write`).
-    let (arena, dma_row, rows, images) = unsafe {
+    let (first, second, dma_row, rows, images) = unsafe {
         (
-            &mut (*addr_of_mut!(ARENA)).0,
+            &mut (*addr_of_mut!(ARENA_FIRST)).0,
+            &mut (*addr_of_mut!(ARENA_SECOND)).write(Arena::new()).0,
             &mut *addr_of_mut!(DMA_ROW),
             (*addr_of_mut!(ROWS)).write([0; ROWS_LEN]),
             (*addr_of_mut!(IMAGES)).write([0; IMAGES_LEN]),
         )
     };
-    let model = match Model::micro(BLOB) {
+    let model = match Model::micro(BLOB).and_then(|m| m.with_plan(MICRO_SPLIT_PLAN)) {
         Ok(m) => m,
         Err(e) => fail(&mut out, format_args!("blob: {e:?}")),
     };
     let ops = model.graph().op_count();
-    let mut net = match Interpreter::new(model, arena) {
+    let mut net = match Interpreter::new_split(model, first, second) {
         Ok(n) => n,
         Err(e) => fail(&mut out, format_args!("arena: {e:?}")),
     };
@@ -155,7 +161,7 @@ fn main() -> ! {
     let (count, azimuths, stored) = (field(6), field(8), field(12));
     let _ = writeln!(
         out,
-        "radarloc on STM32F405: {count} scans over semihosting, {ops} ops, arena {MICRO_ARENA_BYTES} B in SRAM, rows+images {} B in CCM",
+        "radarloc on STM32F405: {count} scans over semihosting, {ops} ops, arena {MICRO_ARENA_FIRST_BYTES} B in SRAM + {MICRO_ARENA_SECOND_BYTES} B in CCM, rows+images {} B in CCM",
         ROWS_LEN + IMAGES_LEN
     );
     for s in 0..count {
