@@ -125,3 +125,20 @@ pub fn assert_layers_equal<const O: usize, const B: usize>(
         }
     }
 }
+
+/// Where the shared reference folder `name` (`oxford-sdk`, `oxford-tiny`)
+/// lives: `RADARLOC_SHARED_REFERENCE/<name>`, else
+/// `../shared/reference/<name>` beside the checkout, else the workplace's
+/// `/work/shared/reference/<name>`.
+pub fn shared_reference(name: &str) -> PathBuf {
+    if let Some(dir) = std::env::var_os("RADARLOC_SHARED_REFERENCE") {
+        return PathBuf::from(dir).join(name);
+    }
+    let beside = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../../shared/reference")
+        .join(name);
+    if beside.exists() {
+        return beside;
+    }
+    PathBuf::from("/work/shared/reference").join(name)
+}

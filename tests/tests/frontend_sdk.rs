@@ -17,18 +17,12 @@ use radarloc_host::dataset::oxford::RadarScan;
 use radarloc_host::frontend::{compare_with_sdk, read_sdk_f32};
 
 /// Where the shared reference lives: `RADARLOC_SDK_REFERENCE`, else
-/// `../shared/reference/oxford-sdk` beside the checkout, else the
-/// workplace's `/work/shared/reference/oxford-sdk`.
+/// [`radarloc_tests::shared_reference`].
 fn reference_dir() -> PathBuf {
     if let Some(dir) = std::env::var_os("RADARLOC_SDK_REFERENCE") {
         return PathBuf::from(dir);
     }
-    let beside =
-        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../shared/reference/oxford-sdk");
-    if beside.exists() {
-        return beside;
-    }
-    PathBuf::from("/work/shared/reference/oxford-sdk")
+    radarloc_tests::shared_reference("oxford-sdk")
 }
 
 const SCAN: &str = "1547131046353776";

@@ -5,6 +5,7 @@
 
 pub mod baseline;
 pub mod plots;
+pub mod realism;
 
 use radarloc_core::model::ModelConfig;
 

@@ -1,10 +1,11 @@
 //! The front-end commands: `convert`, `compare-reference`, `lut`,
-//! `montage`, `scan-stats`.
+//! `montage`, `scan-stats`, `realism`.
 
 use std::path::PathBuf;
 
 use clap::ValueEnum;
-use radarloc_host::dataset::oxford::{read_grey_png, write_grey_png, RadarScan, RADAR};
+use radarloc_host::dataset::oxford::{read_grey_png, write_grey_png, RadarScan, Sequence, RADAR};
+use radarloc_host::eval::realism::{self, Summary};
 use radarloc_host::frontend::{compare_with_reference, convert, lut_for, Agreement, ImageSummary};
 use radarloc_host::reference::cartesian::Sampling;
 use radarloc_host::sim::stats::ScanStats;
@@ -257,6 +258,114 @@ impl ScanStatsArgs {
         out!(
             "{}",
             stats.table("these", &ScanStats::REAL, "real (shared/reference)")
+        )?;
+        Ok(())
+    }
+}
+
+#[derive(clap::Args, Debug)]
+pub struct RealismArgs {
+    /// Sequence folders in the Oxford layout, real or simulated.
+    #[arg(required = true)]
+    sequences: Vec<PathBuf>,
+    /// Consecutive pairs measured per sequence (from its first scan).
+    #[arg(long, default_value_t = 10)]
+    pairs: usize,
+    /// Same-place pairs measured per pair of sequences.
+    #[arg(long, default_value_t = 15)]
+    same_place: usize,
+    /// Every how many scans of the first sequence a same-place partner is looked for.
+    #[arg(long, default_value_t = 1)]
+    stride: usize,
+    /// Largest distance between same-place scans, metres.
+    #[arg(long, default_value_t = 1.5)]
+    within_m: f64,
+    /// Largest heading difference between same-place scans, degrees.
+    #[arg(long, default_value_t = 3.0)]
+    within_deg: f64,
+}
+
+fn summary_cells(s: Option<Summary>) -> String {
+    s.map_or("– | – | –".to_owned(), |s| {
+        format!("{} | {:.3} | {:.3}–{:.3}", s.pairs, s.mean, s.min, s.max)
+    })
+}
+
+impl RealismArgs {
+    pub fn run(self) -> AnyResult<()> {
+        let seqs = self
+            .sequences
+            .iter()
+            .map(|p| Sequence::open(p, RADAR))
+            .collect::<Result<Vec<_>, _>>()?;
+        outln!("Aligned correlation (256 px × 0.5 m, best rigid alignment within ±4 m, ±2°)")?;
+        outln!()?;
+        outln!("| pairs of | scans | pairs | mean | min–max |")?;
+        outln!("| --- | ---: | ---: | ---: | ---: |")?;
+        let bar = progress(seqs.len());
+        let mut all = Vec::new();
+        for s in &seqs {
+            let c = realism::consecutive(s, self.pairs)?;
+            all.extend_from_slice(&c);
+            outln!(
+                "| consecutive scans of {} | {} | {} |",
+                s.name(),
+                s.len(),
+                summary_cells(Summary::of(&c))
+            )?;
+            bar.inc(1);
+        }
+        bar.finish_and_clear();
+        if seqs.len() > 1 {
+            outln!(
+                "| consecutive scans, all | | {} |",
+                summary_cells(Summary::of(&all))
+            )?;
+        }
+        let mut across = Vec::new();
+        for (i, a) in seqs.iter().enumerate() {
+            for b in seqs.iter().skip(i + 1) {
+                if a.ins().is_none() || b.ins().is_none() {
+                    outln!(
+                        "| same place, {} and {} | | no INS poses: not measured | | |",
+                        a.name(),
+                        b.name()
+                    )?;
+                    continue;
+                }
+                let p = realism::same_place(
+                    a,
+                    b,
+                    self.stride,
+                    self.within_m,
+                    self.within_deg,
+                    self.same_place,
+                )?;
+                across.extend_from_slice(&p);
+                outln!(
+                    "| same place (≤ {} m, ≤ {}°), {} and {} | | {} |",
+                    self.within_m,
+                    self.within_deg,
+                    a.name(),
+                    b.name(),
+                    summary_cells(Summary::of(&p))
+                )?;
+            }
+        }
+        if seqs.len() > 2 && !across.is_empty() {
+            outln!(
+                "| same place, all | | {} |",
+                summary_cells(Summary::of(&across))
+            )?;
+        }
+        outln!()?;
+        let scans = seqs
+            .iter()
+            .flat_map(|s| (0..s.len()).map(move |i| s.read_scan(i)))
+            .collect::<Result<Vec<_>, _>>()?;
+        out!(
+            "{}",
+            ScanStats::of(&scans).table("these", &ScanStats::REAL, "real (shared/reference)")
         )?;
         Ok(())
     }

@@ -3,7 +3,7 @@
 //! A thin shell: one module per command group, each command a
 //! `clap::Args` struct with a `run`; the work is in the library.
 //!
-//! - [`frontend`]: `convert`, `compare-reference`, `lut`, `montage`, `scan-stats`
+//! - [`frontend`]: `convert`, `compare-reference`, `lut`, `montage`, `scan-stats`, `realism`
 //! - [`model`]: `inspect`, `init`, `pack`, `run-reference`, `quant-error`, `forward-float`, `golden`
 //! - [`localize`]: `localize`, `eval`
 //! - [`data`]: `simulate`, `export-inputs`
@@ -87,6 +87,9 @@ enum Command {
     ExportInputs(data::ExportInputs),
     /// Statistics of raw scans beside the real Oxford figures.
     ScanStats(frontend::ScanStatsArgs),
+    /// How alike scans are: the aligned correlation of consecutive scans and
+    /// of same-place scans across traversals, with the scan statistics.
+    Realism(frontend::RealismArgs),
 }
 
 fn main() -> ExitCode {
@@ -110,6 +113,7 @@ fn main() -> ExitCode {
         Command::Eval(c) => c.run(),
         Command::ExportInputs(c) => c.run(),
         Command::ScanStats(c) => c.run(),
+        Command::Realism(c) => c.run(),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
