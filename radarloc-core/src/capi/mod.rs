@@ -366,33 +366,8 @@ pub unsafe extern "C" fn radarloc_micro_init(
     if arena_len < RADARLOC_MICRO_ARENA_BYTES || work_len < RADARLOC_MICRO_WORK_BYTES {
         return RADARLOC_ERROR_BUFFER_TOO_SMALL;
     }
-    // SAFETY: forwarded caller contract.
-    let blob = match unsafe { blob_slice(blob, blob_len) } {
-        Ok(b) => b,
-        Err(e) => return e,
-    };
-    // Validate before touching the arena and work buffer: a context that
-    // already uses them stays valid (and usable) when this call fails.
-    let model = match Model::micro(blob) {
-        Ok(model) => model,
-        Err(e) => return e.into(),
-    };
-    let sizes = Sizes {
-        arena: RADARLOC_MICRO_ARENA_BYTES,
-        work: RADARLOC_MICRO_WORK_BYTES,
-        rows: ROWS_BYTES,
-    };
     // SAFETY: forwarded caller contract; the lengths were checked above.
-    unsafe {
-        bind(
-            ctx,
-            model,
-            &builtin::GRID_64_1_5,
-            ArenaPointers::One(arena),
-            work,
-            sizes,
-        )
-    }
+    unsafe { bind_micro(ctx, blob, blob_len, ArenaPointers::One(arena), work) }
 }
 
 /// Bytes of the first arena region of [`radarloc_micro_init_split`] (on an
@@ -439,32 +414,47 @@ pub unsafe extern "C" fn radarloc_micro_init_split(
     {
         return RADARLOC_ERROR_BUFFER_TOO_SMALL;
     }
+    let arena = ArenaPointers::Two(arena_first, arena_second);
+    // SAFETY: forwarded caller contract; the lengths were checked above.
+    unsafe { bind_micro(ctx, blob, blob_len, arena, work) }
+}
+
+/// Validates a MICRO blob, then binds it with the caller's buffers (one
+/// arena or two: the split plan) to `ctx`; the buffers' lengths are the
+/// caller's to have checked.
+///
+/// # Safety
+/// As for [`radarloc_micro_init`]; `arena` and `work` non-NULL and as long
+/// as MICRO needs.
+unsafe fn bind_micro(
+    ctx: *mut radarloc_context,
+    blob: *const u8,
+    blob_len: usize,
+    arena: ArenaPointers,
+    work: *mut u8,
+) -> radarloc_status {
     // SAFETY: forwarded caller contract.
     let blob = match unsafe { blob_slice(blob, blob_len) } {
         Ok(b) => b,
         Err(e) => return e,
     };
-    let model =
-        match Model::micro(blob).and_then(|m| m.with_plan(crate::interpreter::MICRO_SPLIT_PLAN)) {
-            Ok(model) => model,
-            Err(e) => return e.into(),
-        };
+    // Validate before touching the arena and work buffer: a context that
+    // already uses them stays valid (and usable) when this call fails.
+    let model = Model::micro(blob).and_then(|m| match arena {
+        ArenaPointers::One(_) => Ok(m),
+        ArenaPointers::Two(..) => m.with_plan(crate::interpreter::MICRO_SPLIT_PLAN),
+    });
+    let model = match model {
+        Ok(model) => model,
+        Err(e) => return e.into(),
+    };
     let sizes = Sizes {
         arena: RADARLOC_MICRO_ARENA_BYTES,
         work: RADARLOC_MICRO_WORK_BYTES,
         rows: ROWS_BYTES,
     };
-    // SAFETY: forwarded caller contract; the lengths were checked above.
-    unsafe {
-        bind(
-            ctx,
-            model,
-            &builtin::GRID_64_1_5,
-            ArenaPointers::Two(arena_first, arena_second),
-            work,
-            sizes,
-        )
-    }
+    // SAFETY: forwarded caller contract.
+    unsafe { bind(ctx, model, &builtin::GRID_64_1_5, arena, work, sizes) }
 }
 
 /// The arena and work-buffer bytes [`radarloc_init`] needs for `blob`
