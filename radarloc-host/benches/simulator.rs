@@ -14,7 +14,7 @@ fn bench_simulator(c: &mut Criterion) {
         scans: Some(40),
         ..SimConfig::default()
     };
-    let world = World::generate(cfg.seed, cfg.route_km);
+    let world = World::generate(cfg.seed, cfg.route_km, cfg.version);
     let specs = world.traversal_specs(&cfg);
     let tr = world.traversal(specs[0].clone(), cfg.scans);
     let mut group = c.benchmark_group("simulator");

@@ -14,7 +14,7 @@ fn the_real_sample_correlates_as_measured() {
     let dir = shared_reference("oxford-tiny");
     let seq = Sequence::open(&dir, RADAR)
         .unwrap_or_else(|e| panic!("the real sample at {}: {e}", dir.display()));
-    let s = Summary::of(&consecutive(&seq, 10).unwrap()).unwrap();
+    let s = Summary::of(&consecutive(&seq, 10, 1).unwrap()).unwrap();
     assert_eq!(s.pairs, 10);
     assert!((0.67..=0.71).contains(&s.mean), "{s:?}");
     assert!(s.min >= 0.64 && s.max <= 0.74, "{s:?}");
@@ -25,6 +25,6 @@ fn the_real_sample_correlates_as_measured() {
 #[test]
 fn the_v1_sunny_fixture_is_more_alike_than_the_road() {
     let seq = Sequence::open(&fixtures_dir().join("sim/2019-01-10-13-30-44"), RADAR).unwrap();
-    let s = Summary::of(&consecutive(&seq, 3).unwrap()).unwrap();
+    let s = Summary::of(&consecutive(&seq, 3, 1).unwrap()).unwrap();
     assert!((0.80..=0.88).contains(&s.mean), "{s:?}");
 }

@@ -174,6 +174,7 @@ fn committed_fixtures_are_what_the_documented_command_writes() {
         route_km: 2.0,
         traversals: 2,
         scans: Some(4),
+        version: radarloc_host::sim::SimVersion::V1,
         ..SimConfig::default()
     };
     simulate(&cfg, dir.path(), 2, &|_, _| {}).unwrap();
@@ -198,7 +199,7 @@ fn committed_fixtures_are_what_the_documented_command_writes() {
 #[test]
 fn appended_traversals_leave_the_others_unchanged() {
     use radarloc_host::sim::World;
-    let world = World::generate(11, 1.0);
+    let world = World::generate(11, 1.0, radarloc_host::sim::SimVersion::V1);
     let base = world.traversal_specs(&small());
     let more = world.traversal_specs(&SimConfig {
         validation: 1,

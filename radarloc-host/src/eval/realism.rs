@@ -211,18 +211,58 @@ impl Summary {
     }
 }
 
-/// The aligned correlation of each scan with the next, for the first
-/// `pairs` pairs of `seq` (a real sequence has no poses to use: the search
-/// alone aligns them, as consecutive scans are 2 m apart at most).
-pub fn consecutive(seq: &Sequence, pairs: usize) -> Result<Vec<f64>, Error> {
-    let n = seq.len().min(pairs + 1);
-    let images = (0..n)
-        .map(|i| image(&seq.read_scan(i)?))
-        .collect::<Result<Vec<_>, Error>>()?;
-    Ok(images
-        .windows(2)
-        .map(|w| aligned_correlation(&w[0], &w[1], Relative::default(), Search::DEFAULT))
-        .collect())
+/// The aligned correlation of a scan with the next, for `pairs` pairs of
+/// `seq` starting every `spacing` scans from the first (1: the first
+/// `pairs + 1` scans; more: pairs spread along a long traversal). A real
+/// sequence has no poses to use: the search alone aligns them, as
+/// consecutive scans are 2 m apart at most.
+pub fn consecutive(seq: &Sequence, pairs: usize, spacing: usize) -> Result<Vec<f64>, Error> {
+    let spacing = spacing.max(1);
+    let mut out = Vec::new();
+    let mut next: Option<(usize, Vec<u8>)> = None;
+    for k in 0..pairs {
+        let i = k * spacing;
+        if i + 1 >= seq.len() {
+            break;
+        }
+        // With spacing 1 each image is the next pair's first: read it once.
+        let a = match next.take() {
+            Some((j, img)) if j == i => img,
+            _ => image(&seq.read_scan(i)?)?,
+        };
+        let b = image(&seq.read_scan(i + 1)?)?;
+        // On a bend the heading turns by more than the search's ±2° in a
+        // quarter-second: the radar odometry's rotation centres the
+        // search (both signs tried: conventions differ between datasets).
+        let yaw = turn_between(seq, i).unwrap_or(0.0);
+        let mut best = aligned_correlation(&a, &b, Relative::default(), Search::DEFAULT);
+        if yaw.abs() > Search::DEFAULT.rotation_deg.to_radians() / 2.0 {
+            for y in [yaw, -yaw] {
+                let prior = Relative {
+                    yaw_rad: y,
+                    ..Relative::default()
+                };
+                best = best.max(aligned_correlation(&a, &b, prior, Search::DEFAULT));
+            }
+        }
+        out.push(best);
+        next = Some((i + 1, b));
+    }
+    Ok(out)
+}
+
+/// The radar odometry's rotation between scans `i` and `i + 1` of `seq`,
+/// radians, if it has that record.
+fn turn_between(seq: &Sequence, i: usize) -> Option<f64> {
+    let stamps: Vec<i64> = seq.scan_timestamps().skip(i).take(2).collect();
+    let (&a, &b) = (stamps.first()?, stamps.get(1)?);
+    seq.odometry()?
+        .iter()
+        .find(|r| {
+            (r.source_radar_timestamp == b && r.destination_radar_timestamp == a)
+                || (r.source_radar_timestamp == a && r.destination_radar_timestamp == b)
+        })
+        .map(|r| r.yaw)
 }
 
 /// Same-place pairs between two traversals: for every `stride`-th scan of

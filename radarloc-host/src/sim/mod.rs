@@ -7,19 +7,26 @@
 //!   parking; the route.
 //! - [`route`]: the route as a smooth path; a traversal's motion on it.
 //! - [`traversal`]: what differs between traversals (lane, speed, start,
-//!   parked cars, road users, weather).
-//! - [`radar`]: the sensor model. [`scene`]: ray casting. [`geom`]: 2-D shapes.
+//!   direction, parked cars, road users, weather).
+//! - [`days`]: what else changes between days (`v2`): parking occupancy
+//!   and vans, traffic with lorries and vehicles driving with the car,
+//!   roadworks, foliage by season.
+//! - [`radar`]: the sensor model; [`sensor`]: the `v2` sensor effects
+//!   (aspect-dependent texture, interference, gain, encoder jitter).
+//!   [`scene`]: ray casting. [`geom`]: 2-D shapes.
 //! - [`records`]: INS, GPS and radar odometry from the motion.
 //! - [`stats`]: statistics of scans beside the real ones.
 //! - [`map`]: a top-view picture of the town and the route.
 //! - [`simulate`]: the whole dataset, deterministic from the seed.
 
+pub mod days;
 pub mod geom;
 pub mod map;
 pub mod radar;
 pub mod records;
 pub mod route;
 pub mod scene;
+pub mod sensor;
 pub mod stats;
 pub mod town;
 pub mod traversal;
@@ -35,7 +42,53 @@ use crate::dataset::oxford::{
 use radar::{Condition, Radar, Scene, TURN_US};
 use route::Path as RoutePath;
 use town::Town;
-use traversal::{Split, Traversal, TraversalSpec};
+use traversal::{Direction, Split, Traversal, TraversalSpec};
+
+/// Which simulator made a dataset. `v1` stays reproducible bit for bit so
+/// that its figures stay comparable; `v2` (the default) adds the days that
+/// differ ([`days`]) and the sensor effects ([`sensor`]), and spreads the
+/// traversals over a year.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SimVersion {
+    /// The first simulator (the benchmark of the models shipped before `v2`).
+    V1,
+    /// Days that differ as real ones do.
+    #[default]
+    V2,
+}
+
+impl SimVersion {
+    /// Whether this is `v1` (`world.json` then omits the version).
+    pub fn is_v1(&self) -> bool {
+        *self == Self::V1
+    }
+
+    /// `v1` or `v2`.
+    pub fn tag(self) -> &'static str {
+        match self {
+            Self::V1 => "v1",
+            Self::V2 => "v2",
+        }
+    }
+}
+
+impl std::str::FromStr for SimVersion {
+    type Err = String;
+    fn from_str(s: &str) -> std::result::Result<Self, String> {
+        match s {
+            "v1" => Ok(Self::V1),
+            "v2" => Ok(Self::V2),
+            _ => Err(format!("unknown simulator version {s} (v1 or v2)")),
+        }
+    }
+}
+
+impl std::fmt::Display for SimVersion {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.tag())
+    }
+}
 
 /// What to simulate.
 #[derive(Clone, Debug, PartialEq)]
@@ -51,6 +104,11 @@ pub struct SimConfig {
     pub validation: usize,
     /// Further training traversals appended after the validation ones.
     pub extra_train: usize,
+    /// Generalization traversals appended after those: the route driven
+    /// backwards, on the other side of every road.
+    pub generalization: usize,
+    /// The simulator.
+    pub version: SimVersion,
     /// Scans per traversal (`None`: one full loop of the route).
     pub scans: Option<usize>,
     /// Write only the traversals of these names (empty: all). The others
@@ -67,6 +125,8 @@ impl Default for SimConfig {
             traversals: 10,
             validation: 0,
             extra_train: 0,
+            generalization: 0,
+            version: SimVersion::V2,
             scans: None,
             only: Vec::new(),
         }
@@ -84,11 +144,13 @@ pub struct World {
     pub path: RoutePath,
     /// The sensor.
     pub radar: Radar,
+    /// The simulator version its traversals are drawn with.
+    pub version: SimVersion,
 }
 
 impl World {
     /// The world of `seed` with a route of at least `route_km`.
-    pub fn generate(seed: u64, route_km: f64) -> Self {
+    pub fn generate(seed: u64, route_km: f64, version: SimVersion) -> Self {
         let town = Town::generate(seed, route_km * 1000.0);
         let path = RoutePath::of(&town);
         Self {
@@ -96,6 +158,7 @@ impl World {
             town,
             path,
             radar: Radar::default(),
+            version,
         }
     }
 
@@ -103,7 +166,8 @@ impl World {
     pub fn traversal_specs(&self, cfg: &SimConfig) -> Vec<TraversalSpec> {
         let train = cfg.traversals.div_ceil(2);
         let val_end = cfg.traversals + cfg.validation;
-        (0..val_end + cfg.extra_train)
+        let extra_end = val_end + cfg.extra_train;
+        (0..extra_end + cfg.generalization)
             .map(|k| {
                 let (split, i) = if k < train {
                     (Split::Train, k)
@@ -111,9 +175,11 @@ impl World {
                     (Split::Test, k - train)
                 } else if k < val_end {
                     (Split::Validation, k - cfg.traversals)
-                } else {
+                } else if k < extra_end {
                     // Continues the base training traversals' weather cycle.
                     (Split::Train, train + k - val_end)
+                } else {
+                    (Split::Generalization, k - extra_end)
                 };
                 let condition = match split {
                     Split::Train => [Condition::Sun, Condition::Overcast, Condition::Rain][i % 3],
@@ -121,26 +187,38 @@ impl World {
                     Split::Validation => {
                         [Condition::Overcast, Condition::Rain, Condition::Sun][i % 3]
                     }
+                    Split::Generalization => {
+                        [Condition::Sun, Condition::Overcast, Condition::Rain][i % 3]
+                    }
                 };
-                // One traversal a day from 2019-01-10, at a seeded time of day.
+                // One traversal a day from 2019-01-10 (`v1`), or one every
+                // 13 days, round the year (`v2`: the seasons differ), at a
+                // seeded time of day.
                 let seed = self.seed.wrapping_mul(1_000_003).wrapping_add(k as u64 + 1);
                 let second_of_day =
                     8 * 3600 + (seed.wrapping_mul(2_654_435_761) % (9 * 3600)) as i64;
-                let day = 10 + k as i64;
-                // Days past the 31st run into February (k ≥ 22).
-                let (month, day_of_month) = if day > 31 { (2, day - 31) } else { (1, day) };
-                let start_us = (1_547_078_400 + (day - 10) * 86_400 + second_of_day) * 1_000_000;
+                let days_after = match self.version {
+                    SimVersion::V1 => k as i64,
+                    SimVersion::V2 => 13 * k as i64,
+                };
+                let (year, month, day_of_month) = civil_from_days(17_906 + days_after);
+                let start_us = (1_547_078_400 + days_after * 86_400 + second_of_day) * 1_000_000;
                 let (h, m, s) = (
                     second_of_day / 3600,
                     second_of_day / 60 % 60,
                     second_of_day % 60,
                 );
                 TraversalSpec {
-                    name: format!("2019-{month:02}-{day_of_month:02}-{h:02}-{m:02}-{s:02}"),
+                    name: format!("{year}-{month:02}-{day_of_month:02}-{h:02}-{m:02}-{s:02}"),
                     split,
                     condition,
                     seed,
                     start_us,
+                    direction: if split == Split::Generalization {
+                        Direction::Reverse
+                    } else {
+                        Direction::Forward
+                    },
                 }
             })
             .collect()
@@ -163,6 +241,7 @@ impl World {
             &self.path,
             self.duration(scans),
             self.seed,
+            self.version,
         )
     }
 
@@ -170,20 +249,21 @@ impl World {
     pub fn scan(&self, tr: &Traversal, index: usize) -> RadarScan {
         let t0 = index as f64 * TURN_US as f64 * 1e-6;
         let [n, e, ..] = tr.motion.pose(&self.path, t0);
-        let movers = tr.movers_at(t0 + 0.125, geom::Vec2::new(n, e), 175.0);
+        let movers = tr.movers_at(&self.path, t0 + 0.125, geom::Vec2::new(n, e), 175.0);
         let scene = Scene {
             statics: &tr.scene,
             dynamic: &movers,
         };
         let pose = |t: f64| tr.motion.pose(&self.path, t);
         let seed = tr.spec.seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ index as u64;
-        self.radar.scan(
+        self.radar.scan_with(
             scene,
             &pose,
             t0,
             tr.spec.start_us + (t0 * 1e6).round() as i64,
             tr.spec.condition,
             seed,
+            &tr.sensor,
         )
     }
 
@@ -209,6 +289,8 @@ impl World {
 /// What `world.json` holds.
 #[derive(Debug, Serialize)]
 struct WorldFile<'a> {
+    #[serde(skip_serializing_if = "SimVersion::is_v1")]
+    version: SimVersion,
     seed: u64,
     route_length_m: f64,
     route_junctions: usize,
@@ -228,6 +310,10 @@ struct TraversalFile<'a> {
     start_along_route_m: f64,
     road_users: usize,
     parked_cars: usize,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    day: Option<&'a days::DayScene>,
+    #[serde(skip_serializing_if = "sensor::SensorDay::is_v1")]
+    sensor: sensor::SensorDay,
 }
 
 /// Writes one traversal's sequence folder; `tick` is called after each scan.
@@ -285,7 +371,7 @@ pub fn simulate(
     threads: usize,
     tick: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<Vec<PathBuf>> {
-    let world = World::generate(cfg.seed, cfg.route_km);
+    let world = World::generate(cfg.seed, cfg.route_km, cfg.version);
     std::fs::create_dir_all(out).map_err(|e| OxfordError::io(out, e))?;
     let traversals: Vec<Traversal> = world
         .traversal_specs(cfg)
@@ -346,6 +432,7 @@ pub fn simulate(
             .or_insert(0) += 1;
     }
     let file = WorldFile {
+        version: cfg.version,
         seed: cfg.seed,
         route_length_m: world.path.length(),
         route_junctions: world.town.route.len(),
@@ -372,6 +459,8 @@ pub fn simulate(
                     .filter(|p| p.kind == geom::Kind::ParkedCar)
                     .count()
                     / 4,
+                day: t.day.as_ref(),
+                sensor: t.sensor,
             })
             .collect(),
     };
@@ -384,6 +473,21 @@ pub fn simulate(
         .filter(|(t, _)| wanted(t))
         .map(|(_, d)| d)
         .collect())
+}
+
+/// (year, month, day) of `days` after 1970-01-01 (proleptic Gregorian;
+/// H. Hinnant's `civil_from_days`).
+fn civil_from_days(days: i64) -> (i64, u32, u32) {
+    let z = days + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z.rem_euclid(146_097);
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let d = (doy - (153 * mp + 2) / 5 + 1) as u32;
+    let m = if mp < 10 { mp + 3 } else { mp - 9 } as u32;
+    let y = yoe + era * 400 + i64::from(m <= 2);
+    (y, m, d)
 }
 
 #[cfg(test)]

@@ -11,6 +11,10 @@ use serde::{Deserialize, Serialize};
 
 use super::geom::{Primitive, Shape, Vec2};
 use super::scene::StaticIndex;
+use super::sensor::{
+    cell_uniform, correlated_speckle, BodyTilt, ScanDraws, SensorDay, BEAM_VERTICAL_DEG,
+    PATCH_ELEVATION_DEG, VIEW_CELL_DEG,
+};
 use crate::dataset::oxford::{RadarScan, RowMeta};
 use radarloc_core::ScanGeometry;
 
@@ -148,12 +152,30 @@ impl Radar {
         condition: Condition,
         seed: u64,
     ) -> RadarScan {
+        self.scan_with(scene, pose, t0, start_us, condition, seed, &SensorDay::V1)
+    }
+
+    /// [`Self::scan`] with the sensor effects of `sensor` (`v2`): gain,
+    /// interference streaks, encoder jitter, aspect-dependent texture.
+    /// With [`SensorDay::V1`] the scan is bit for bit the `v1` one.
+    #[allow(clippy::too_many_arguments)]
+    pub fn scan_with(
+        &self,
+        scene: Scene<'_>,
+        pose: &dyn Fn(f64) -> [f64; 6],
+        t0: f64,
+        start_us: i64,
+        condition: Condition,
+        seed: u64,
+        sensor: &SensorDay,
+    ) -> RadarScan {
         let g = self.geometry;
         let (n, bins) = (usize::from(g.azimuths), usize::from(g.range_bins));
         let rb = g.range_resolution_m;
         let az_dt = TURN_US as f64 / n as f64 * 1e-6;
         let mut signal = vec![0f32; n * bins];
         let mut meta = Vec::with_capacity(n);
+        let draws = (!sensor.is_v1()).then(|| ScanDraws::draw(sensor, seed, n, bins));
         for k in 0..n {
             let t = t0 + k as f64 * az_dt;
             let burst = k as u16 / BURST;
@@ -165,9 +187,27 @@ impl Radar {
                 valid_flag: 255,
             });
             let [pn, pe, _, _, _, yaw] = pose(t);
-            let beam = yaw + g.first_azimuth_rad() + k as f64 * g.azimuth_step_rad();
+            let mut beam = yaw + g.first_azimuth_rad() + k as f64 * g.azimuth_step_rad();
+            if let Some(d) = &draws {
+                beam += d.jitter_rad.get(k).copied().unwrap_or(0.0);
+            }
             let row = &mut signal[k * bins..(k + 1) * bins];
-            self.azimuth(scene, Vec2::new(pn, pe), beam, condition, rb, row);
+            let texture = Texture {
+                view_share: sensor.view_texture,
+                ground_rho: sensor.ground_reflection,
+                tilt_rad: sensor
+                    .body
+                    .tilt(t, g.first_azimuth_rad() + k as f64 * g.azimuth_step_rad()),
+                elevation: sensor.body != BodyTilt::NONE,
+            };
+            self.azimuth(
+                scene,
+                (Vec2::new(pn, pe), beam),
+                condition,
+                rb,
+                texture,
+                row,
+            );
         }
         self.add_sidelobes(&mut signal, n, bins);
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
@@ -175,16 +215,28 @@ impl Radar {
             .map(|b| Self::floor_u((b as f64 + 0.5) * rb, condition))
             .collect();
         let floor_lin: Vec<f64> = floor.iter().map(|&u| u_to_lin(u)).collect();
+        if let Some(d) = &draws {
+            add_interference(&mut signal, &d.streaks, &floor, n, bins);
+        }
+        let gain_u = 2.0 * sensor.gain_db;
         let mut power = vec![0u8; n * bins];
+        let mut row_speckle = vec![0f32; if draws.is_some() { bins } else { 0 }];
         for (row_out, row_sig) in power.chunks_exact_mut(bins).zip(signal.chunks_exact(bins)) {
+            if draws.is_some() {
+                correlated_speckle(&mut rng, &mut row_speckle);
+            }
             for (b, (out, &s)) in row_out.iter_mut().zip(row_sig).enumerate() {
                 let base = if s > 0.0 {
                     20.0 * (floor_lin[b] + f64::from(s)).log10()
                 } else {
                     floor[b]
                 };
-                let speckle = self.speckle[(rng.random::<u32>() >> 20) as usize];
-                let u = base + f64::from(speckle);
+                // White speckle (`v1`), or correlated along range (`v2`).
+                let speckle = match row_speckle.get(b) {
+                    Some(&v) => v,
+                    None => self.speckle[(rng.random::<u32>() >> 20) as usize],
+                };
+                let u = base + f64::from(speckle) + gain_u;
                 // Soft saturation towards SATURATION_U.
                 let u = if u > 110.0 {
                     110.0 + (SATURATION_U - 110.0) * ((u - 110.0) / (SATURATION_U - 110.0)).tanh()
@@ -206,14 +258,15 @@ impl Radar {
         }
     }
 
-    /// The linear signal of one azimuth (no floor, no speckle).
+    /// The linear signal of one azimuth (no floor, no speckle): the beam
+    /// from `o` at heading `beam`.
     fn azimuth(
         &self,
         scene: Scene<'_>,
-        o: Vec2,
-        beam: f64,
+        (o, beam): (Vec2, f64),
         c: Condition,
         rb: f64,
+        texture: Texture,
         row: &mut [f32],
     ) {
         for &off in &SUB_RAYS {
@@ -234,7 +287,9 @@ impl Radar {
                         + REFLECTIVITY_OFFSET_DB
                         + gain_db
                         + 10.0 * (incidence * tau).log10()
-                        + texture_db(hit_point)
+                        + texture.db(hit_point, d)
+                        + texture.lobing_db(hit_point, r)
+                        + texture.elevation_db(hit_point)
                         - RANGE_LOSS_DB_PER_DECADE * (r / 10.0).max(0.1).log10()
                         - c.attenuation_db_per_m() * r;
                     // Oblique surfaces spread over range within the beam slice.
@@ -318,8 +373,123 @@ fn texture_db(p: Vec2) -> f64 {
     h ^= h >> 29;
     // Uniform in [0, 1) → log of an exponential variate (Rayleigh fading), centred.
     let u = (h >> 11) as f64 / (1u64 << 53) as f64;
+    fading_db(u)
+}
+
+/// A uniform in [0, 1) as the centred log of an exponential variate
+/// (Rayleigh fading), scaled to [`TEXTURE_DB`].
+fn fading_db(u: f64) -> f64 {
     let e = (-(1.0 - u).ln()).max(1e-6);
     (TEXTURE_DB / 5.6) * (10.0 * e.log10() + 2.5)
+}
+
+/// How a surface's texture is drawn: fixed to the surface (`v1`), or with
+/// a share that depends on the direction it is seen from (`v2`). A patch
+/// of many scatterers a few wavelengths apart interferes differently from
+/// every viewing angle (its pattern decorrelates over about λ / 2L: 0.4°
+/// for a 30 cm patch at 3.9 mm), while its dominant scatterers (edges,
+/// corners) keep their return.
+#[derive(Clone, Copy, Debug)]
+struct Texture {
+    /// Share (amplitude) of the view-dependent part.
+    view_share: f64,
+    /// Amplitude reflection coefficient of the road for the ground bounce
+    /// (0: none, `v1`).
+    ground_rho: f64,
+    /// The fan beam's elevation tilt on this azimuth, radians.
+    tilt_rad: f64,
+    /// Whether the elevation pattern is modelled (`v2`).
+    elevation: bool,
+}
+
+/// Cell of the aspect-dependent fading, m (about the beam's footprint
+/// across range at 30 m).
+const VIEW_PATCH_M: f64 = 1.0;
+/// Height of the antenna above the road, m (roof mount).
+const ANTENNA_HEIGHT_M: f64 = 1.9;
+/// Wavelength at 76.5 GHz, m.
+const WAVELENGTH_M: f64 = 0.003_92;
+
+impl Texture {
+    /// Two-ray lobing: the road reflects part of the wave, so a scatterer
+    /// at height h and range r is lit by the direct and the bounced ray
+    /// with a path difference 2·H·h / r; their phases add up or cancel,
+    /// both ways. Its gain, dB, normalized to a mean of 1 over the phase.
+    /// The phase turns many times per metre at short range, so it changes
+    /// between scans a quarter-second apart and between lanes.
+    fn elevation_db(self, p: Vec2) -> f64 {
+        if !self.elevation {
+            return 0.0;
+        }
+        // Each patch sits at its own elevation about the untilted beam;
+        // the gain is the change of the two-way pattern as the body tilts.
+        let (i, j) = ((p.x / 0.3).floor() as i64, (p.y / 0.3).floor() as i64);
+        let e = PATCH_ELEVATION_DEG * (2.0 * cell_uniform(i, j, -2) - 1.0);
+        let tau = self.tilt_rad.to_degrees();
+        -24.0 * ((e - tau).powi(2) - e * e) / (BEAM_VERTICAL_DEG * BEAM_VERTICAL_DEG)
+    }
+
+    fn lobing_db(self, p: Vec2, r: f64) -> f64 {
+        let rho = self.ground_rho;
+        if rho <= 0.0 {
+            return 0.0;
+        }
+        // The dominant scatterer of each 30 cm patch sits at its own height.
+        let (i, j) = ((p.x / 0.3).floor() as i64, (p.y / 0.3).floor() as i64);
+        let h = 0.3 + 2.2 * cell_uniform(i, j, -1);
+        let phase = 4.0 * std::f64::consts::PI * ANTENNA_HEIGHT_M * h / (WAVELENGTH_M * r.max(1.0));
+        let one_way = 1.0 + rho * rho + 2.0 * rho * phase.cos();
+        let mean = (1.0 + rho * rho).powi(2) + 2.0 * rho * rho;
+        10.0 * (one_way * one_way / mean).max(1e-6).log10()
+    }
+
+    /// The texture of the surface at `p` seen along `d`, dB: the fixed
+    /// texture of 30 cm patches (`v1`), plus, in `v2`, the fading of the
+    /// patch the whole beam footprint lights (1 m cells, the same for
+    /// every sub-ray of the beam) as seen from this direction, its share
+    /// `view_share` of a full Rayleigh fading in amplitude.
+    fn db(self, p: Vec2, d: Vec2) -> f64 {
+        let fixed = texture_db(p);
+        if self.view_share <= 0.0 {
+            return fixed;
+        }
+        let (i, j) = (
+            (p.x / VIEW_PATCH_M).floor() as i64,
+            (p.y / VIEW_PATCH_M).floor() as i64,
+        );
+        // Angle cells of VIEW_CELL_DEG, blended so that the fading moves
+        // continuously with the viewpoint.
+        let a = d.y.atan2(d.x).to_degrees().rem_euclid(360.0) / VIEW_CELL_DEG;
+        let (v, f) = (a.floor() as i64, a - a.floor());
+        let fade = |v| {
+            let e = (-(1.0 - cell_uniform(i, j, v)).ln()).max(1e-6);
+            // Centred: E[10·log10 E] = −2.51 dB for E ~ Exp(1).
+            10.0 * e.log10() + 2.507
+        };
+        let view = ((1.0 - f) * fade(v) + f * fade(v + 1)) / ((1.0 - f).powi(2) + f * f).sqrt();
+        fixed + self.view_share * view
+    }
+}
+
+/// Adds interference streaks: broadband power from another radar's chirps
+/// crossing this one's, along whole azimuths from some range outwards.
+fn add_interference(
+    signal: &mut [f32],
+    streaks: &[super::sensor::Streak],
+    floor: &[f64],
+    n: usize,
+    bins: usize,
+) {
+    for s in streaks {
+        for k in s.first..s.first + s.width {
+            let row = (k % n) * bins;
+            for (b, f) in floor.iter().enumerate().skip(s.from_bin) {
+                if let Some(v) = signal.get_mut(row + b) {
+                    *v += u_to_lin(f + s.level_u) as f32;
+                }
+            }
+        }
+    }
 }
 
 /// Adds a return of peak linear amplitude `amp` at fractional bin `bin`,

@@ -144,6 +144,8 @@ pub struct Motion {
     pub lane_offset: f64,
     /// Cruise speed, m/s.
     pub cruise: f64,
+    /// +1 along the route, −1 driving it backwards.
+    sign: f64,
     /// (time, arc length) table, 0.05 s apart.
     table: Vec<f64>,
     /// Hill phases.
@@ -154,8 +156,11 @@ pub struct Motion {
 const DT: f64 = 0.05;
 
 impl Motion {
-    /// A seeded traversal of `path` lasting at least `duration` seconds.
-    pub fn new(path: &Path, seed: u64, duration: f64, town_seed: u64) -> Self {
+    /// A seeded traversal of `path` lasting at least `duration` seconds,
+    /// backwards if `reverse` (then on the other side of the road: the lane
+    /// offset is to the left of its own travel).
+    pub fn new(path: &Path, seed: u64, duration: f64, town_seed: u64, reverse: bool) -> Self {
+        let sign = if reverse { -1.0 } else { 1.0 };
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let start_s = rng.random_range(0.0..path.length());
         let lane_offset = rng.random_range(2.4..3.6);
@@ -168,7 +173,13 @@ impl Motion {
             .filter_map(|&j| {
                 let stop = rng.random_bool(0.3);
                 let dwell = rng.random_range(2.0..7.0);
-                stop.then(|| ((j - 6.0 - start_s).rem_euclid(l), dwell))
+                // 6 m before the junction, in distance travelled.
+                let at = if reverse {
+                    (start_s - j).rem_euclid(l) - 6.0
+                } else {
+                    (j - 6.0 - start_s).rem_euclid(l)
+                };
+                stop.then_some((at, dwell))
             })
             .collect();
         // Speed limit along distance travelled d (0.5 m grid), then
@@ -177,7 +188,7 @@ impl Motion {
         let n = ((cruise * duration + 200.0) / dd) as usize;
         let mut v: Vec<f64> = (0..n)
             .map(|i| {
-                let d = path.corner_distance(start_s + i as f64 * dd);
+                let d = path.corner_distance(start_s + sign * (i as f64 * dd));
                 if d < CORNER_RADIUS * 1.6 {
                     cruise.min(4.5)
                 } else {
@@ -233,9 +244,20 @@ impl Motion {
             start_s,
             lane_offset,
             cruise,
+            sign,
             table,
             hills,
         }
+    }
+
+    /// +1 along the route, −1 backwards.
+    pub fn sign(&self) -> f64 {
+        self.sign
+    }
+
+    /// Arc length along the route at `t`.
+    pub fn arc_at(&self, t: f64) -> f64 {
+        self.start_s + self.sign * self.distance(t)
     }
 
     /// Duration covered, s.
@@ -258,8 +280,12 @@ impl Motion {
 
     /// 6-DoF pose [northing, easting, down, roll, pitch, yaw] (town frame) at `t`.
     pub fn pose(&self, path: &Path, t: f64) -> [f64; 6] {
-        let s = self.start_s + self.distance(t);
-        let (c, yaw) = path.at(s);
+        let (c, yaw) = path.at(self.arc_at(t));
+        let yaw = if self.sign < 0.0 {
+            crate::dataset::oxford::wrap_angle(yaw + std::f64::consts::PI)
+        } else {
+            yaw
+        };
         let p = c.add(Vec2::heading(yaw).left().scale(self.lane_offset));
         let down = self.down(p);
         let f = Vec2::heading(yaw);

@@ -5,7 +5,7 @@
 use super::geom::{Kind, Material, Primitive, Shape, Vec2};
 use super::radar::{Condition, Radar, Scene};
 use super::scene::StaticIndex;
-use super::{SimConfig, World};
+use super::{SimConfig, SimVersion, World};
 use crate::frontend::{convert, lut_for};
 use radarloc_core::{CartesianGrid, ScanGeometry};
 
@@ -111,13 +111,16 @@ fn a_wall_hides_what_is_behind_it() {
 
 #[test]
 fn traversals_share_the_static_world_and_differ_in_what_moves() {
+    // `v1`: the static world is the same on every day (in `v2` foliage and
+    // roadworks change too: `days.rs`'s tests).
     let cfg = SimConfig {
         traversals: 2,
         scans: Some(2),
         route_km: 0.8,
+        version: SimVersion::V1,
         ..SimConfig::default()
     };
-    let world = World::generate(cfg.seed, cfg.route_km);
+    let world = World::generate(cfg.seed, cfg.route_km, cfg.version);
     let specs = world.traversal_specs(&cfg);
     let (a, b) = (
         world.traversal(specs[0].clone(), cfg.scans),
@@ -155,7 +158,7 @@ fn traversals_share_the_static_world_and_differ_in_what_moves() {
 #[test]
 fn the_route_is_closed_and_long_enough() {
     for km in [0.8, 2.0] {
-        let world = World::generate(3, km);
+        let world = World::generate(3, km, SimVersion::V1);
         assert!(
             world.path.length() >= km * 1000.0 * 0.9,
             "{} m for {km} km",

@@ -5,11 +5,14 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
+use super::days::DayScene;
 use super::geom::{rectangle, Kind, Primitive, Shape, Vec2};
 use super::radar::Condition;
 use super::route::{Motion, Path};
 use super::scene::StaticIndex;
+use super::sensor::SensorDay;
 use super::town::{materials, Town, PAVEMENT, ROAD_HALF_WIDTH};
+use super::SimVersion;
 
 /// Training, validation or held-out test traversal.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -22,6 +25,27 @@ pub enum Split {
     /// Held out from training, used to choose epochs and settings (never
     /// one of the test traversals).
     Validation,
+    /// Held out, and driven where no training traversal drove: the route
+    /// backwards, in the other lane (reported apart from the test split).
+    Generalization,
+}
+
+/// Which way a traversal drives the route.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Direction {
+    /// The route's own direction (every training traversal).
+    #[default]
+    Forward,
+    /// Backwards, keeping left: the other side of every road.
+    Reverse,
+}
+
+impl Direction {
+    /// Whether this is [`Direction::Forward`] (`sim.json` leaves it out then).
+    pub fn is_forward(&self) -> bool {
+        *self == Self::Forward
+    }
 }
 
 /// What a traversal is, as written to `world.json` and `<seq>/sim.json`.
@@ -37,6 +61,9 @@ pub struct TraversalSpec {
     pub seed: u64,
     /// UNIX µs of t = 0.
     pub start_us: i64,
+    /// Which way it drives.
+    #[serde(default, skip_serializing_if = "Direction::is_forward")]
+    pub direction: Direction,
 }
 
 /// A road user moving along a straight road.
@@ -64,6 +91,8 @@ pub enum MoverKind {
     Car,
     /// Bus.
     Bus,
+    /// Rigid lorry (simulator `v2`).
+    Lorry,
     /// Cyclist.
     Cyclist,
     /// Pedestrian.
@@ -86,6 +115,7 @@ impl Mover {
         match self.kind {
             MoverKind::Car => rectangle(c, h, 4.5, 1.8).map(m).to_vec(),
             MoverKind::Bus => rectangle(c, h, 11.0, 2.5).map(m).to_vec(),
+            MoverKind::Lorry => rectangle(c, h, 10.0, 2.55).map(m).to_vec(),
             MoverKind::Cyclist | MoverKind::Pedestrian => vec![Primitive {
                 shape: Shape::Circle {
                     c,
@@ -113,6 +143,34 @@ pub struct Traversal {
     pub scene: StaticIndex,
     /// Its road users.
     pub movers: Vec<Mover>,
+    /// What this day changes in the scene (`v2`; `None` in `v1`).
+    pub day: Option<DayScene>,
+    /// The sensor on this traversal ([`SensorDay::V1`] in `v1`).
+    pub sensor: SensorDay,
+}
+
+/// Mover kinds by percentile of a draw in 0..100: `v1`.
+const V1_KINDS: [(u32, MoverKind); 4] = [
+    (54, MoverKind::Car),
+    (62, MoverKind::Bus),
+    (77, MoverKind::Cyclist),
+    (99, MoverKind::Pedestrian),
+];
+/// `v2`: lorries too (UK urban traffic counts: about 5 % goods vehicles
+/// over 3.5 t, 2–3 % buses; cyclists and pedestrians as `v1`).
+const V2_KINDS: [(u32, MoverKind); 5] = [
+    (51, MoverKind::Car),
+    (57, MoverKind::Bus),
+    (63, MoverKind::Lorry),
+    (77, MoverKind::Cyclist),
+    (99, MoverKind::Pedestrian),
+];
+
+/// Day of the year (0 = 1 January) of UNIX µs `us`.
+pub fn day_of_year(us: i64) -> f64 {
+    let days = us as f64 * 1e-6 / 86_400.0;
+    // 365.2425-day years from 1970-01-01.
+    (days - 365.2425 * (days / 365.2425).floor()).max(0.0)
 }
 
 impl Traversal {
@@ -123,77 +181,45 @@ impl Traversal {
         path: &Path,
         duration: f64,
         town_seed: u64,
+        version: SimVersion,
     ) -> Self {
         let mut rng = ChaCha8Rng::seed_from_u64(spec.seed ^ 0x7A_AE);
-        let motion = Motion::new(path, spec.seed, duration, town_seed);
-        let parked = town
-            .parking
-            .iter()
-            .filter(|_| rng.random_bool(0.65))
-            .flat_map(|slot| slot.car());
-        let scene = StaticIndex::new(town.statics.iter().copied().chain(parked).collect());
-        let (x0, x1) = (town.rows[0], *town.rows.last().unwrap_or(&0.0));
-        let (y0, y1) = (town.cols[0], *town.cols.last().unwrap_or(&0.0));
+        let reverse = spec.direction == Direction::Reverse;
+        let motion = Motion::new(path, spec.seed, duration, town_seed, reverse);
         let count = ((town.rows.len() + town.cols.len()) * 6) as u32;
-        let movers = (0..count)
-            .map(|_| {
-                let kind = match rng.random_range(0..100) {
-                    0..=54 => MoverKind::Car,
-                    55..=62 => MoverKind::Bus,
-                    63..=77 => MoverKind::Cyclist,
-                    _ => MoverKind::Pedestrian,
-                };
-                let forward = rng.random_bool(0.5);
-                let sign = if forward { 1.0 } else { -1.0 };
-                let (lateral, speed) = match kind {
-                    MoverKind::Car => (3.0, rng.random_range(5.0..12.0)),
-                    MoverKind::Bus => (3.2, rng.random_range(5.0..9.0)),
-                    MoverKind::Cyclist => (ROAD_HALF_WIDTH - 1.0, rng.random_range(3.5..6.5)),
-                    MoverKind::Pedestrian => {
-                        (ROAD_HALF_WIDTH + PAVEMENT * 0.5, rng.random_range(1.0..1.6))
-                    }
-                };
-                // Keep left: the lateral offset is to the left of travel.
-                // An east–west or a north–south road, entered from its end.
-                let (edge, direction, span) = if rng.random_bool(0.5) {
-                    let x = town.rows[rng.random_range(0..town.rows.len())];
-                    (
-                        Vec2::new(x, if forward { y0 } else { y1 }),
-                        Vec2::new(0.0, sign),
-                        y1 - y0,
-                    )
-                } else {
-                    let y = town.cols[rng.random_range(0..town.cols.len())];
-                    (
-                        Vec2::new(if forward { x0 } else { x1 }, y),
-                        Vec2::new(sign, 0.0),
-                        x1 - x0,
-                    )
-                };
-                let mut m = Mover {
-                    kind,
-                    origin: edge.add(direction.left().scale(lateral)),
-                    direction,
-                    speed,
-                    span: span.max(1.0),
-                    phase: 0.0,
-                };
-                // Somewhere along its road at t = 0 (it wraps at the town's edge).
-                m.phase = rng.random_range(0.0..m.span);
-                m
-            })
-            .collect();
+        let (scene, movers, day, sensor) = match version {
+            SimVersion::V1 => {
+                let parked = town
+                    .parking
+                    .iter()
+                    .filter(|_| rng.random_bool(0.65))
+                    .flat_map(|slot| slot.car());
+                let scene = StaticIndex::new(town.statics.iter().copied().chain(parked).collect());
+                let movers = draw_movers(&mut rng, town, count, &V1_KINDS);
+                (scene, movers, None, SensorDay::V1)
+            }
+            SimVersion::V2 => {
+                let day = DayScene::draw(spec.seed, day_of_year(spec.start_us), path, duration);
+                let scene = StaticIndex::new(day.statics(town, path, &mut rng));
+                let count = (f64::from(count) * day.traffic_factor).round() as u32;
+                let movers = draw_movers(&mut rng, town, count, &V2_KINDS);
+                (scene, movers, Some(day), SensorDay::draw(spec.seed))
+            }
+        };
         Self {
             spec,
             motion,
             scene,
             movers,
+            day,
+            sensor,
         }
     }
 
     /// The movers near `centre` at `t` (within `reach` m, but none within
-    /// 6 m: nothing drives through the sensor).
-    pub fn movers_at(&self, t: f64, centre: Vec2, reach: f64) -> Vec<Primitive> {
+    /// 6 m: nothing drives through the sensor), and this day's vehicles
+    /// driving with the car (`v2`).
+    pub fn movers_at(&self, path: &Path, t: f64, centre: Vec2, reach: f64) -> Vec<Primitive> {
         let centre_of = |p: &Primitive| match p.shape {
             Shape::Segment { a, b } => a.add(b).scale(0.5),
             Shape::Circle { c, .. } => c,
@@ -208,6 +234,74 @@ impl Traversal {
                 out.extend(prims);
             }
         }
+        if let Some(day) = &self.day {
+            out.extend(day.companions_at(
+                path,
+                t,
+                self.motion.arc_at(t),
+                self.motion.sign(),
+                self.motion.lane_offset,
+            ));
+        }
         out
     }
+}
+
+/// `count` road users on the town's roads, kinds by `kinds` (percentile
+/// upper bounds of a draw in 0..100).
+fn draw_movers(
+    rng: &mut ChaCha8Rng,
+    town: &Town,
+    count: u32,
+    kinds: &[(u32, MoverKind)],
+) -> Vec<Mover> {
+    let (x0, x1) = (town.rows[0], *town.rows.last().unwrap_or(&0.0));
+    let (y0, y1) = (town.cols[0], *town.cols.last().unwrap_or(&0.0));
+    (0..count)
+        .map(|_| {
+            let draw: u32 = rng.random_range(0..100);
+            let kind = kinds
+                .iter()
+                .find(|(upto, _)| draw <= *upto)
+                .map_or(MoverKind::Pedestrian, |k| k.1);
+            let forward = rng.random_bool(0.5);
+            let sign = if forward { 1.0 } else { -1.0 };
+            let (lateral, speed) = match kind {
+                MoverKind::Car => (3.0, rng.random_range(5.0..12.0)),
+                MoverKind::Bus | MoverKind::Lorry => (3.2, rng.random_range(5.0..9.0)),
+                MoverKind::Cyclist => (ROAD_HALF_WIDTH - 1.0, rng.random_range(3.5..6.5)),
+                MoverKind::Pedestrian => {
+                    (ROAD_HALF_WIDTH + PAVEMENT * 0.5, rng.random_range(1.0..1.6))
+                }
+            };
+            // Keep left: the lateral offset is to the left of travel.
+            // An east–west or a north–south road, entered from its end.
+            let (edge, direction, span) = if rng.random_bool(0.5) {
+                let x = town.rows[rng.random_range(0..town.rows.len())];
+                (
+                    Vec2::new(x, if forward { y0 } else { y1 }),
+                    Vec2::new(0.0, sign),
+                    y1 - y0,
+                )
+            } else {
+                let y = town.cols[rng.random_range(0..town.cols.len())];
+                (
+                    Vec2::new(if forward { x0 } else { x1 }, y),
+                    Vec2::new(sign, 0.0),
+                    x1 - x0,
+                )
+            };
+            let mut m = Mover {
+                kind,
+                origin: edge.add(direction.left().scale(lateral)),
+                direction,
+                speed,
+                span: span.max(1.0),
+                phase: 0.0,
+            };
+            // Somewhere along its road at t = 0 (it wraps at the town's edge).
+            m.phase = rng.random_range(0.0..m.span);
+            m
+        })
+        .collect()
 }

@@ -5,7 +5,7 @@
 use std::path::PathBuf;
 
 use radarloc_host::dataset::oxford::{Sequence, RADAR};
-use radarloc_host::sim::SimConfig;
+use radarloc_host::sim::{SimConfig, SimVersion};
 
 use radarloc_host::tracking::odometry::{write_noisy, OdometryNoise, NOISY_ODOMETRY};
 
@@ -32,6 +32,14 @@ pub struct Simulate {
     /// Further training traversals, appended after the validation ones.
     #[arg(long, default_value_t = 0)]
     extra_train: usize,
+    /// Generalization traversals, appended after the others: the route
+    /// driven backwards, on the other side of every road.
+    #[arg(long, default_value_t = 0)]
+    generalization: usize,
+    /// Simulator version: v1 (the first benchmark, reproducible bit for
+    /// bit) or v2 (days that differ: scene change and sensor effects).
+    #[arg(long, default_value = "v2")]
+    version: SimVersion,
     /// Scans per traversal (default: one full loop of the route).
     #[arg(long)]
     scans: Option<usize>,
@@ -94,6 +102,8 @@ impl Simulate {
             traversals: self.traversals,
             validation: self.validation,
             extra_train: self.extra_train,
+            generalization: self.generalization,
+            version: self.version,
             scans: self.scans,
             only: self.only,
         };

@@ -271,6 +271,10 @@ pub struct RealismArgs {
     /// Consecutive pairs measured per sequence (from its first scan).
     #[arg(long, default_value_t = 10)]
     pairs: usize,
+    /// A consecutive pair starts every this many scans (1: the first
+    /// scans in a row; more: pairs spread along the traversal).
+    #[arg(long, default_value_t = 1)]
+    spacing: usize,
     /// Same-place pairs measured per pair of sequences.
     #[arg(long, default_value_t = 15)]
     same_place: usize,
@@ -305,7 +309,7 @@ impl RealismArgs {
         let bar = progress(seqs.len());
         let mut all = Vec::new();
         for s in &seqs {
-            let c = realism::consecutive(s, self.pairs)?;
+            let c = realism::consecutive(s, self.pairs, self.spacing)?;
             all.extend_from_slice(&c);
             outln!(
                 "| consecutive scans of {} | {} | {} |",
