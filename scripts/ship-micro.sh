@@ -1,14 +1,18 @@
 #!/usr/bin/env bash
 # Ships trained MICRO weights: fixtures/models/micro.{safetensors,rlm}, the
 # golden vectors for the firmware, and the evaluation on the 5 held-out test
-# traversals (docs/eval: table with the nearest-neighbour baseline, CDFs,
+# traversals (docs/eval: table with both nearest-neighbour baselines, the
+# full one and the flash-matched one chosen on the validation traversal, CDFs,
 # trajectories; the pose filter's table and plots in docs/eval/filter;
 # quant-error.txt; for weights shipped with their trained ranges, the QAT
 # forward on the same scans, qat-forward-table.md) that README quotes.
 #
 #   bash scripts/ship-micro.sh WEIGHTS DATASET [INPUTS]
 #
-# DATASET is `radarloc simulate --out DATASET --validation 1 --extra-train 5`.
+# DATASET is a `radarloc simulate` folder; its world.json names the
+# training, validation, test and generalization traversals (v1's shipped
+# model: `radarloc simulate --version v1 --out DATASET --validation 1
+# --extra-train 5`). EVAL_DIR (default docs/eval) is where the evaluation goes.
 # INPUTS (optional) is the run's `export-inputs` folder: the raw-pixel
 # nearest-neighbour baseline's database is then every training traversal
 # found there (the ten of DATASET and the ten more of train-torch.sh's
@@ -26,20 +30,24 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 weights=$1
 data=$2
-train_seqs=(2019-01-10-13-30-44 2019-01-11-13-46-45 2019-01-12-14-02-46 2019-01-13-14-18-47 2019-01-14-14-34-48
-            2019-01-21-16-26-55 2019-01-22-16-42-56 2019-01-23-16-58-57 2019-01-24-08-14-58 2019-01-25-08-30-59)
-extra_seqs=(2019-01-26-08-47-00 2019-01-27-09-03-01 2019-01-28-09-19-02 2019-01-29-09-35-03 2019-01-30-09-51-04
-            2019-01-31-10-07-05 2019-02-01-10-23-06 2019-02-02-10-39-07 2019-02-03-10-55-08 2019-02-04-11-11-09)
-val_seq=2019-01-20-16-10-54
+# The splits, from the dataset's world.json (`radarloc simulate` writes them).
+split() { python3 -c "import json,sys; print(' '.join(t['name'] for t in json.load(open(sys.argv[1]))['traversals'] if t['split'] == sys.argv[2]))" "$data/world.json" "$1"; }
+read -r -a train_seqs <<< "$(split train)"
+read -r -a test_seqs <<< "$(split test)"
+read -r -a gen_seqs <<< "$(split generalization)"
+val_seq=$(split validation)
 inputs=${3:-}
+eval_dir=${EVAL_DIR:-docs/eval}
 baseline=(--baseline-db "${train_seqs[@]}")
 if [ -n "$inputs" ]; then
+  # Every training traversal the run exported (v1: also the ten of a
+  # second dataset, SIM2 in train-torch.sh), never a held-out one.
   baseline=(--baseline-inputs "$inputs" --baseline-db "${train_seqs[@]}")
-  for s in "${extra_seqs[@]}"; do
-    if [ -f "$inputs/$s.safetensors" ]; then baseline+=("$s"); fi
+  for f in "$inputs"/*.safetensors; do
+    s=$(basename "$f" .safetensors)
+    case " ${train_seqs[*]} ${test_seqs[*]} ${gen_seqs[*]} $val_seq " in *" $s "*) ;; *) baseline+=("$s") ;; esac
   done
 fi
-test_seqs=(2019-01-15-14-50-49 2019-01-16-15-06-50 2019-01-17-15-22-51 2019-01-18-15-38-52 2019-01-19-15-54-53)
 
 cargo build --release -p radarloc-host --bin radarloc
 R=target/release/radarloc
@@ -111,13 +119,19 @@ $R golden --model fixtures/models/micro.rlm --out fixtures/golden --scans \
   fixtures/sim/2019-01-10-13-30-44/radar/1547127044252500.png \
   fixtures/sim/2019-01-11-13-46-45/radar/1547214405000000.png \
   fixtures/sim/2019-01-11-13-46-45/radar/1547214405252500.png
-mkdir -p docs/eval
+mkdir -p "$eval_dir"
 $R eval --model fixtures/models/micro.rlm --weights fixtures/models/micro.safetensors \
-  --data "$data" --seqs "$val_seq" --every 5 | tee docs/eval/validation-table.md
+  --data "$data" --seqs "$val_seq" --every 5 | tee "$eval_dir/validation-table.md"
 $R eval --model fixtures/models/micro.rlm --weights fixtures/models/micro.safetensors \
-  --data "$data" --seqs "${test_seqs[@]}" --every 5 "${baseline[@]}" \
-  --out docs/eval | tee docs/eval/table.md
-echo "$choice (chosen on $val_seq)" >> docs/eval/table.md
+  --data "$data" --seqs "${test_seqs[@]}" --every 5 "${baseline[@]}" --flash-matched-val "$val_seq" \
+  --out "$eval_dir" | tee "$eval_dir/table.md"
+echo "$choice (chosen on $val_seq)" >> "$eval_dir/table.md"
+# The generalization split (the route driven backwards), reported apart.
+if [ "${#gen_seqs[@]}" -gt 0 ]; then
+  $R eval --model fixtures/models/micro.rlm --weights fixtures/models/micro.safetensors \
+    --data "$data" --seqs "${gen_seqs[@]}" --every 5 "${baseline[@]}" --flash-matched-val "$val_seq" \
+    --out "$eval_dir/generalization" | tee "$eval_dir/generalization-table.md"
+fi
 # A quantization-aware model's float column: the trained network itself
 # (the QAT forward with its trained ranges, fp32) on the same test scans.
 if [ -n "$trained" ] && [ -n "$inputs" ]; then
@@ -128,12 +142,12 @@ if [ -n "$trained" ] && [ -n "$inputs" ]; then
   PYTHONPATH="$PWD/python${PYTHONPATH:+:$PYTHONPATH}" python3 -m radarloc_train.evaluate \
     --graph "$tmp/micro.json" --weights fixtures/models/micro.safetensors \
     --ranges fixtures/models/micro.ranges.json --inputs "$inputs" --seqs "${test_seqs[@]}" \
-    --every 5 --json docs/eval/qat-forward.json | tee docs/eval/qat-forward-table.md
+    --every 5 --json "$eval_dir/qat-forward.json" | tee "$eval_dir/qat-forward-table.md"
 fi
 # The pose filter on every scan of the test traversals (wheel-gyro odometry,
 # the fix noise calibrated into the blob on the validation traversal).
 $R eval --model fixtures/models/micro.rlm --data "$data" --seqs "${test_seqs[@]}" --filter \
-  --out docs/eval/filter | tee docs/eval/filter-table.md
+  --out "$eval_dir/filter" | tee "$eval_dir/filter-table.md"
 # Where int8 loses accuracy, layer by layer (against the equalized float network).
 $R quant-error --weights "$tmp/equalized.safetensors" --model fixtures/models/micro.rlm \
-  --scans "$data/$val_seq" --every 20 > docs/eval/quant-error.txt
+  --scans "$data/$val_seq" --every 20 > "$eval_dir/quant-error.txt"

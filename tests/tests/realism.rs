@@ -28,3 +28,29 @@ fn the_v1_sunny_fixture_is_more_alike_than_the_road() {
     let s = Summary::of(&consecutive(&seq, 3, 1).unwrap()).unwrap();
     assert!((0.80..=0.88).contains(&s.mean), "{s:?}");
 }
+
+/// The `v2` smoke test: the same first scans of the same traversal,
+/// simulated by `v1` and by `v2`; `v2`'s sensor (range-correlated speckle,
+/// body tilt, ground lobing, aspect fading) makes consecutive scans less
+/// alike, into the real sample's band (0.69 ± 0.05 on the full dataset:
+/// docs/simulator.md). Its sequence folders read as any Oxford sequence.
+#[test]
+fn v2_scans_are_less_alike_than_v1_and_near_the_road() {
+    use radarloc_host::sim::{simulate, SimConfig, SimVersion};
+    let mean = |version| {
+        let dir = tempfile::tempdir().unwrap();
+        let cfg = SimConfig {
+            traversals: 1,
+            scans: Some(6),
+            version,
+            ..SimConfig::default()
+        };
+        let seqs = simulate(&cfg, dir.path(), 2, &|_, _| {}).unwrap();
+        let seq = Sequence::open(&seqs[0], RADAR).unwrap();
+        assert_eq!(seq.len(), 6);
+        Summary::of(&consecutive(&seq, 5, 1).unwrap()).unwrap().mean
+    };
+    let (v1, v2) = (mean(SimVersion::V1), mean(SimVersion::V2));
+    assert!(v2 < v1 - 0.05, "v1 {v1:.3}, v2 {v2:.3}");
+    assert!((0.60..=0.80).contains(&v2), "v2 {v2:.3}");
+}

@@ -110,6 +110,9 @@ pub struct SequenceResults {
     pub int8: Option<Vec<ScanResult>>,
     /// The raw-pixel nearest-neighbour baseline.
     pub nn: Option<Vec<ScanResult>>,
+    /// The flash-matched nearest-neighbour baseline (keyframe thumbnails
+    /// no larger than the blob).
+    pub nn_flash: Option<Vec<ScanResult>>,
 }
 
 impl SequenceResults {
@@ -119,6 +122,7 @@ impl SequenceResults {
             (&mut self.float, &other.float),
             (&mut self.int8, &other.int8),
             (&mut self.nn, &other.nn),
+            (&mut self.nn_flash, &other.nn_flash),
         ] {
             if let Some(r) = r {
                 all.get_or_insert_with(Vec::new).extend_from_slice(r);
@@ -132,6 +136,7 @@ impl SequenceResults {
             ("float", &self.float),
             ("int8 (core)", &self.int8),
             ("NN baseline", &self.nn),
+            ("NN, flash-matched", &self.nn_flash),
         ]
         .into_iter()
         .filter_map(|(label, v)| v.as_deref().map(|v| (label, v)))
@@ -164,12 +169,13 @@ pub type Baseline<'a> = (&'a NearestNeighbour, ModelConfig);
 pub fn eval_sequence(
     float: Option<&FloatModel>,
     mut int8: Option<&mut Localizer<'_>>,
-    nn: Option<Baseline<'_>>,
+    nn: [Option<Baseline<'_>>; 2],
     seq: &dyn ScanSource,
     tick: &dyn Fn(),
 ) -> Result<SequenceResults, Box<dyn std::error::Error>> {
     let normalization = float.map(|m| m.weights().normalization());
-    let (mut fs, mut qs, mut ns) = (Vec::new(), Vec::new(), Vec::new());
+    let (mut fs, mut qs) = (Vec::new(), Vec::new());
+    let mut ns: [Vec<ScanResult>; 2] = Default::default();
     for i in 0..seq.len() {
         let ts = seq.timestamp(i).ok_or("scan index past the source")?;
         let scan: RadarScan = seq.read_scan(i)?;
@@ -186,11 +192,15 @@ pub fn eval_sequence(
         if let Some(loc) = int8.as_deref_mut() {
             qs.push(ScanResult::of_pose(truth, &loc.localize(&scan)?.pose));
         }
-        if let Some((db, cfg)) = &nn {
+        for (out, (db, cfg)) in ns
+            .iter_mut()
+            .zip(&nn)
+            .filter_map(|(o, b)| Some((o, b.as_ref()?)))
+        {
             let found = db
                 .query(&model_input(cfg, &scan)?)
                 .ok_or("the nearest-neighbour database is empty or of another grid")?;
-            ns.push(ScanResult::new(
+            out.push(ScanResult::new(
                 truth,
                 found.0.p,
                 exp_quaternion(found.0.log_q),
@@ -201,7 +211,8 @@ pub fn eval_sequence(
     Ok(SequenceResults {
         float: float.map(|_| fs),
         int8: int8.map(|_| qs),
-        nn: nn.map(|_| ns),
+        nn: nn[0].map(|_| std::mem::take(&mut ns[0])),
+        nn_flash: nn[1].map(|_| std::mem::take(&mut ns[1])),
     })
 }
 
@@ -216,6 +227,8 @@ pub struct Row {
     pub int8: Option<Summary>,
     /// Nearest-neighbour baseline.
     pub nn: Option<Summary>,
+    /// Flash-matched nearest-neighbour baseline.
+    pub nn_flash: Option<Summary>,
 }
 
 impl Row {
@@ -228,6 +241,7 @@ impl Row {
             float: s(&results.float),
             int8: s(&results.int8),
             nn: s(&results.nn),
+            nn_flash: s(&results.nn_flash),
         }
     }
 }
@@ -245,18 +259,27 @@ pub fn table(rows: &[Row]) -> String {
         })
     };
     let with_nn = rows.iter().any(|r| r.nn.is_some());
+    let with_flash = rows.iter().any(|r| r.nn_flash.is_some());
     let mut t =
         String::from("| sequence | scans | float mean | float median | int8 mean | int8 median |");
     if with_nn {
         t.push_str(" NN baseline mean | NN baseline median |");
     }
+    if with_flash {
+        t.push_str(" NN flash-matched mean | NN flash-matched median |");
+    }
     t.push_str("\n| --- | --- | --- | --- | --- | --- |");
-    if with_nn {
+    for _ in 0..usize::from(with_nn) + usize::from(with_flash) {
         t.push_str(" --- | --- |");
     }
     t.push('\n');
     for r in rows {
-        let scans = r.float.or(r.int8).or(r.nn).map_or(0, |s| s.scans);
+        let scans = r
+            .float
+            .or(r.int8)
+            .or(r.nn)
+            .or(r.nn_flash)
+            .map_or(0, |s| s.scans);
         t.push_str(&format!(
             "| {} | {scans} | {} | {} | {} | {} |",
             r.sequence,
@@ -265,12 +288,10 @@ pub fn table(rows: &[Row]) -> String {
             cell(&r.int8, true),
             cell(&r.int8, false)
         ));
-        if with_nn {
-            t.push_str(&format!(
-                " {} | {} |",
-                cell(&r.nn, true),
-                cell(&r.nn, false)
-            ));
+        for (on, set) in [(with_nn, &r.nn), (with_flash, &r.nn_flash)] {
+            if on {
+                t.push_str(&format!(" {} | {} |", cell(set, true), cell(set, false)));
+            }
         }
         t.push('\n');
     }

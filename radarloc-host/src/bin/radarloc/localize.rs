@@ -7,6 +7,7 @@ use std::time::Duration;
 
 use radarloc_core::filter::{FilterConfig, FixNoise};
 use radarloc_host::dataset::oxford::{RadarScan, Sequence, RADAR};
+use radarloc_host::eval::baseline::{flash_matched, NearestNeighbour};
 use radarloc_host::eval::{eval_sequence, rows, table, ScanResult, SequenceResults};
 use radarloc_host::localize::StageTimes;
 use radarloc_host::pose::Target;
@@ -203,6 +204,13 @@ pub struct Eval {
     /// the sequence folders.
     #[arg(long, requires = "baseline_db")]
     baseline_inputs: Option<PathBuf>,
+    /// Also the flash-matched nearest-neighbour baseline: keyframe
+    /// thumbnails of the --baseline-db traversals in no more bytes than
+    /// the --model blob, the thumbnail size and traversals chosen on this
+    /// validation sequence (under --data; read from --baseline-inputs if
+    /// it is there).
+    #[arg(long, requires_all = ["baseline_db", "model"])]
+    flash_matched_val: Option<String>,
     /// Also run the core's pose filter over the int8 fixes with noisy
     /// odometry (needs --model and each sequence's gt/radar_odometry.csv):
     /// raw and filtered errors, rejections, and the recovery from a
@@ -272,20 +280,51 @@ impl Eval {
             (None, Some(l)) => *l.config(),
             (None, None) => return Err("give --model M.rlm and/or --weights W.safetensors".into()),
         };
-        let nn = if self.baseline_db.is_empty() {
-            None
-        } else {
-            let db = self
-                .baseline_db
-                .iter()
-                .map(|s| match &self.baseline_inputs {
-                    Some(dir) => Ok(radarloc_host::inputs::read_exported(
-                        &dir.join(format!("{s}.safetensors")),
-                    )?),
-                    None => load_inputs(&self.data.join(s), &cfg, format!("database {s}")),
-                })
-                .collect::<AnyResult<Vec<_>>>()?;
-            Some(radarloc_host::eval::baseline::NearestNeighbour::new(&db))
+        let read_inputs = |s: &String| -> AnyResult<_> {
+            match &self.baseline_inputs {
+                Some(dir) if dir.join(format!("{s}.safetensors")).exists() => Ok(
+                    radarloc_host::inputs::read_exported(&dir.join(format!("{s}.safetensors")))?,
+                ),
+                _ => load_inputs(&self.data.join(s), &cfg, format!("database {s}")),
+            }
+        };
+        let db = self
+            .baseline_db
+            .iter()
+            .map(read_inputs)
+            .collect::<AnyResult<Vec<_>>>()?;
+        let nn = (!db.is_empty()).then(|| NearestNeighbour::new(&db));
+        let flash = match (&self.flash_matched_val, &blob) {
+            (Some(v), Some(b)) => {
+                let mut val = read_inputs(v)?;
+                // The choice is made on every 5th validation scan, as
+                // ship-micro.sh's other choices.
+                let keep = |i: &usize| i % 5 == 0;
+                val.images = val
+                    .images
+                    .into_iter()
+                    .enumerate()
+                    .filter(|(i, _)| keep(i))
+                    .map(|x| x.1)
+                    .collect();
+                val.targets = val
+                    .targets
+                    .into_iter()
+                    .enumerate()
+                    .filter(|(i, _)| keep(i))
+                    .map(|x| x.1)
+                    .collect();
+                let (db, choice, tried) = flash_matched(&db, &val, b.len() as u64)
+                    .ok_or("no flash-matched database fits the blob")?;
+                for c in &tried {
+                    eprintln!(
+                        "flash-matched candidate: {0}×{0} thumbnails, keyframes every {1} scans of {2} traversal(s): {3} images, {4} B; validation mean {5:.2} m",
+                        c.side, c.every, c.traversals, c.cost.images, c.cost.database_bytes, c.val_mean_m
+                    );
+                }
+                Some((db, choice))
+            }
+            _ => None,
         };
         let track_cfg = match (&blob, self.filter) {
             (Some(b), true) => Some(track_config(
@@ -311,7 +350,10 @@ impl Eval {
             let r = eval_sequence(
                 float.as_ref(),
                 int8.as_mut(),
-                nn.as_ref().map(|db| (db, cfg)),
+                [
+                    nn.as_ref().map(|db| (db, cfg)),
+                    flash.as_ref().map(|(db, _)| (db, cfg)),
+                ],
                 &seq,
                 &|| bar.inc(1),
             )?;
@@ -402,6 +444,20 @@ impl Eval {
                 i.total_macs as f64 / 1e6
             )?;
         }
+        if let Some((_, c)) = &flash {
+            outln!(
+                "NN flash-matched: {0}×{0} thumbnails, a keyframe every {1} scan(s) of {2} training traversal(s) (chosen on {3}: validation mean {4:.2} m): {5} images, {6:.1} KiB ≤ the blob's {7:.1} KiB, {8:.3} M MACs per query",
+                c.side,
+                c.every,
+                c.traversals,
+                self.flash_matched_val.as_deref().unwrap_or(""),
+                c.val_mean_m,
+                c.cost.images,
+                c.cost.database_bytes as f64 / 1024.0,
+                blob.as_ref().map_or(0, Vec::len) as f64 / 1024.0,
+                c.cost.macs as f64 / 1e6
+            )?;
+        }
         if let Some(dir) = &self.out {
             let mut all = SequenceResults::default();
             for (_, r) in &results {
@@ -411,6 +467,7 @@ impl Eval {
             let summary = serde_json::json!({
                 "rows": rows,
                 "nn_baseline_cost": cost,
+                "nn_flash_matched": flash.as_ref().map(|(_, c)| c),
                 "filter": filter_all.map(|all| serde_json::json!({"rows": filter_rows, "all": all})),
             });
             std::fs::write(

@@ -252,7 +252,9 @@ fn calibrate_fix_noise(
         let seq = radarloc_host::dataset::oxford::Sequence::open(dir, RADAR).map_err(at(dir))?;
         let bar = progress(seq.len());
         let r =
-            radarloc_host::eval::eval_sequence(None, Some(&mut loc), None, &seq, &|| bar.inc(1))?;
+            radarloc_host::eval::eval_sequence(None, Some(&mut loc), [None, None], &seq, &|| {
+                bar.inc(1)
+            })?;
         bar.finish_and_clear();
         held_out.push(HeldOut {
             name: seq.name(),
