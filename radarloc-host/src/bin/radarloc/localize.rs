@@ -299,7 +299,7 @@ impl Eval {
                 let mut val = read_inputs(v)?;
                 // The choice is made on every 5th validation scan, as
                 // ship-micro.sh's other choices.
-                let keep = |i: &usize| i % 5 == 0;
+                let keep = |i: &usize| i.is_multiple_of(5);
                 val.images = val
                     .images
                     .into_iter()
