@@ -12,6 +12,7 @@
 //! that never runs (the core has no reachable panic; `scripts/firmware.sh`
 //! checks that on Cortex-M).
 #![cfg_attr(target_os = "none", no_std)]
+#![deny(missing_docs)]
 
 pub use radarloc_core::capi::*;
 

@@ -12,9 +12,32 @@
 //! - [`interpreter`]: a validated model running in a static arena.
 //! - [`pose`]: the output pose and the exponential map.
 //! - `capi` (feature `capi`): the C API for ECU firmware (`radarloc-capi` builds it as a static library).
+//!
+//! # Features
+//!
+//! | feature | default | what it does | when to enable it |
+//! | --- | --- | --- | --- |
+//! | `dsp` | off | SXTB16/SMLAD (Armv7E-M DSP) inner loops in the convolution, fully connected and pooling kernels; the same bits as the portable kernels | always on Cortex-M4/M7 (and Armv8-M built with `+dsp`): it roughly halves the instructions a scan; a no-op on other architectures |
+//! | `capi` | off | the C API (module `capi`, header `radarloc.h`) | building `radarloc-capi` (it enables it) |
+//! | `alloc` | off | owned conveniences over the caller-buffer APIs (`blob::writer::to_vec`) | host tools; the firmware never needs it |
+//! | `soft-float` | off | libm's portable routines instead of its x86 SSE ones (the same bits) | Miri, which runs no inline assembly |
+//!
+//! `dsp` stays opt-in rather than on by default for Arm targets: Cargo
+//! features cannot depend on the target, and a default-on `dsp` would
+//! have to be turned off by hand on Armv7-M and Armv6-M parts, which lack
+//! the instructions. Every build line this project documents for a
+//! Cortex-M4F/M7 passes `--features dsp`.
+//!
+//! # Targets
+//!
+//! Built and tested in CI: `thumbv7em-none-eabihf` (Cortex-M4F/M7, run in
+//! QEMU, bit-exact), `thumbv8m.main-none-eabihf` (Cortex-M33/M55 class),
+//! `riscv32imac-unknown-none-elf`, `armv7r-none-eabihf` (Cortex-R5F, built
+//! with the nightly toolchain's `build-std`), and the hosts (x86-64,
+//! i686).
 #![no_std]
 #![deny(unsafe_code)]
-#![warn(missing_docs)]
+#![deny(missing_docs)]
 #![cfg_attr(
     not(test),
     deny(

@@ -44,7 +44,7 @@
 //! [`filter_digest`] of its 17 state words (`PoseFilter::bits`), word 14
 //! the status word among them (status | consecutive rejections << 16).
 #![no_std]
-#![warn(missing_docs)]
+#![deny(missing_docs)]
 #![cfg_attr(
     not(test),
     deny(

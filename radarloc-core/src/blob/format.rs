@@ -130,7 +130,7 @@ impl BufferRecord {
 pub enum Role {
     /// int8 weights, `[cout, cin, k, k]` (conv), `[c]` (affine), `[out, in]` (FC).
     Weights = 1,
-    /// int32 bias per output channel (scale s_in·s_w[c]).
+    /// int32 bias per output channel (scale s_in·s_w\[c\]).
     Bias = 2,
     /// Q31 multipliers (per output channel, or per requantization stage).
     Multiplier = 3,

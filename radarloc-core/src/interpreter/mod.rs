@@ -21,7 +21,7 @@
 //! whole polar scan ([`Interpreter::run_scan`], front end included, converted
 //! straight into the arena), or azimuth rows as they arrive
 //! ([`Interpreter::push_row`], through a
-//! [`StreamingConverter`](crate::polar::StreamingConverter)). Each has a
+//! [`StreamingConverter`]). Each has a
 //! `_with` variant taking a per-layer hook: conformance tests checksum or
 //! copy every op's output through it, with no second code path.
 

@@ -147,7 +147,7 @@ fn check_plan(g: GraphView<'_>, plan: PlanView<'_>) -> Result<(), Error> {
 
 impl<'g, 'b> Model<'g, 'b> {
     /// Validates `blob` for network `cfg` lowered to `graph` (which must be
-    /// [`lower`](crate::model::lower)`(cfg)`, viewed) with `plan` (its
+    /// [`lower`](crate::model::lower())`(cfg)`, viewed) with `plan` (its
     /// [`plan_arena`](crate::model::Graph::plan_arena)), checking
     /// integrity, the configuration, the geometry, every buffer record and
     /// every tensor.

@@ -1,5 +1,5 @@
 //! The layer graph (the IR) a [`ModelConfig`](super::ModelConfig) lowers
-//! to; [`super::lower`] builds it, by `const fn`.
+//! to; [`super::lower()`] builds it, by `const fn`.
 //!
 //! Activations are int8 **CHW** buffers. A buffer may hold several tensors
 //! side by side along the channel axis ([`View`]s): that is how
@@ -363,7 +363,7 @@ impl<const OPS: usize, const BUFS: usize> Default for Graph<OPS, BUFS> {
 
 impl<const OPS: usize, const BUFS: usize> Graph<OPS, BUFS> {
     /// An empty graph (build custom graphs with [`Self::add_buffer`] and
-    /// [`Self::add_op`]; configurations use [`lower`]).
+    /// [`Self::add_op`]; configurations use [`lower()`](super::lower())).
     pub const fn new() -> Self {
         Self {
             ops: [Op::EMPTY; OPS],

@@ -3,9 +3,9 @@
 //! attention module, the encoder, the FC and the two pose heads. One file
 //! per architecture family:
 //!
-//! - [`attention`]: UNet / UNet++ attention (none: the input goes through);
-//! - [`densenet`]: the DenseNet encoder;
-//! - [`resnet`]: the ResNet encoder (the paper's Table II ablation).
+//! - `attention`: UNet / UNet++ attention (none: the input goes through);
+//! - `densenet`: the DenseNet encoder;
+//! - `resnet`: the ResNet encoder (the paper's Table II ablation).
 
 #![allow(clippy::indexing_slicing)] // const fns over compiled-in configs; bounds are loop limits
 

@@ -1,5 +1,5 @@
 //! The polar→Cartesian lookup table: encoding and borrowed view; the
-//! builder is [`generate`].
+//! builder is `generate`.
 //!
 //! # What one entry holds
 //!
@@ -10,8 +10,8 @@
 //!
 //! | bits | field | meaning |
 //! | --- | --- | --- |
-//! | w0[0..23] | `range_q5` | range coordinate `u` in 1/32 bins (the SDK's, [`super::sdk`]) |
-//! | w0[23] | `exception` | some image of this pixel is in the exception list |
+//! | w0[0..23] | `range_q5` | range coordinate `u` in 1/32 bins (the SDK's, `super::sdk`) |
+//! | w0\[23\] | `exception` | some image of this pixel is in the exception list |
 //! | w0[24..32] | `a` | `p div 2` |
 //! | w1[0..16] | `phi_q5` | image 0's azimuth coordinate minus `base_q5[0]` (φ = atan2(y, x) ∈ [0, π/4]) |
 //! | w1[16..24] | `fix` | bit `i`: image `i` needs its correction step |
@@ -19,7 +19,7 @@
 //!
 //! Image `i` has azimuth angle `θᵢ = mᵢ·π/2 + sᵢ·φ`. Its sample coordinate
 //! `vᵢ` — exactly what the Oxford SDK computes in float32 and OpenCV's remap
-//! rounds to 1/32 ([`super::sdk`]) — equals
+//! rounds to 1/32 (`super::sdk`) — equals
 //! `base_q5[i] + sᵢ·phi_q5 + fix_step[i]·bitᵢ(fix)`: rounding a sum is off
 //! from the sum of the roundings by at most one step, nearly always in the
 //! direction of the constant's fraction (the builder takes each image's
@@ -50,7 +50,7 @@
 //! and are left out of the table.
 //!
 //! This file is also compiled into `build.rs`, so it depends on nothing but
-//! `core`, `libm`, [`crate::error`], [`crate::geometry`] and [`super::sdk`].
+//! `core`, `libm`, [`crate::error`], [`crate::geometry`] and `super::sdk`.
 
 use core::cmp::Ordering;
 use core::f64::consts::FRAC_PI_2;
