@@ -55,6 +55,12 @@
 // timestamp µs, u16 LE encoder angle, u8 valid flag (255), 3768 power bytes.
 #define RADARLOC_ROW_BYTES 3779
 
+// Bytes of a `radarloc_filter`.
+#define RADARLOC_FILTER_BYTES 256
+
+// The same in 8-byte words (the filter's storage type, for its alignment).
+#define RADARLOC_FILTER_WORDS 32
+
 // Bytes of the first arena region of [`radarloc_micro_init_split`] (on an
 // STM32F405/407: in SRAM).
 #define RADARLOC_MICRO_ARENA_FIRST_BYTES 73728
@@ -62,12 +68,6 @@
 // Bytes of the second arena region of [`radarloc_micro_init_split`] (on an
 // STM32F405/407: in the CCM).
 #define RADARLOC_MICRO_ARENA_SECOND_BYTES 32768
-
-// Bytes of a `radarloc_filter`.
-#define RADARLOC_FILTER_BYTES 256
-
-// The same in 8-byte words (the filter's storage type, for its alignment).
-#define RADARLOC_FILTER_WORDS 32
 
 // What a call did. Negative values are errors; nothing changed on error
 // except where a function says so.
@@ -110,10 +110,26 @@ typedef enum {
   RADARLOC_ERROR_NOTHING_STAGED = -12,
 } radarloc_status;
 
-// Storage for one localizer (declare it statically); its contents are private.
+// The filter's parameters (see `radarloc_core::filter::FilterConfig`).
 typedef struct {
-  uint64_t opaque[RADARLOC_CONTEXT_WORDS];
-} radarloc_context;
+  // One-σ fix error along the direction of travel, metres.
+  float fix_along_m;
+  // One-σ fix error across it, metres.
+  float fix_across_m;
+  // One-σ fix yaw error, radians.
+  float fix_yaw_rad;
+  // Mahalanobis gate on the squared distance (χ², 3 dof; 11.345 = 99 %).
+  float gate_chi2;
+  // Consecutive rejections after which the next fix re-initializes.
+  uint16_t max_rejections;
+  // Position σ (m) past which the next fix re-initializes.
+  float max_position_sigma_m;
+} radarloc_filter_config;
+
+// Storage for one pose filter (declare it statically); its contents are private.
+typedef struct {
+  uint64_t opaque[RADARLOC_FILTER_WORDS];
+} radarloc_filter;
 
 // A pose estimate.
 typedef struct {
@@ -145,48 +161,6 @@ typedef struct {
   float origin[3];
 } radarloc_pose;
 
-// Ingest counts since init (`radarloc_core::polar::IngestCounters`).
-typedef struct {
-  // Rows pushed.
-  uint32_t rows;
-  // Turns completed and published.
-  uint32_t turns_published;
-  // Published turns staged by `radarloc_take_turn` (or `radarloc_push_row`).
-  uint32_t turns_taken;
-  // Published turns never taken: replaced by a newer one, or discarded
-  // by `radarloc_reset`.
-  uint32_t turns_dropped;
-  // Turns dropped for more than 4 missing rows in a run.
-  uint32_t turns_torn;
-  // Missing slots filled.
-  uint32_t slots_filled;
-  // Rows dropped as duplicates or late.
-  uint32_t rows_dropped;
-  // Rows whose encoder angle matched no slot.
-  uint32_t rows_unmatched;
-} radarloc_ingest_stats;
-
-// The filter's parameters (see `radarloc_core::filter::FilterConfig`).
-typedef struct {
-  // One-σ fix error along the direction of travel, metres.
-  float fix_along_m;
-  // One-σ fix error across it, metres.
-  float fix_across_m;
-  // One-σ fix yaw error, radians.
-  float fix_yaw_rad;
-  // Mahalanobis gate on the squared distance (χ², 3 dof; 11.345 = 99 %).
-  float gate_chi2;
-  // Consecutive rejections after which the next fix re-initializes.
-  uint16_t max_rejections;
-  // Position σ (m) past which the next fix re-initializes.
-  float max_position_sigma_m;
-} radarloc_filter_config;
-
-// Storage for one pose filter (declare it statically); its contents are private.
-typedef struct {
-  uint64_t opaque[RADARLOC_FILTER_WORDS];
-} radarloc_filter;
-
 // The filter's output.
 typedef struct {
   // Map origin of the fixes (northing, easting, down), metres.
@@ -211,9 +185,87 @@ typedef struct {
   uint32_t reinitializations;
 } radarloc_filter_state;
 
+// Storage for one localizer (declare it statically); its contents are private.
+typedef struct {
+  uint64_t opaque[RADARLOC_CONTEXT_WORDS];
+} radarloc_context;
+
+// Ingest counts since init (`radarloc_core::polar::IngestCounters`).
+typedef struct {
+  // Rows pushed.
+  uint32_t rows;
+  // Turns completed and published.
+  uint32_t turns_published;
+  // Published turns staged by `radarloc_take_turn` (or `radarloc_push_row`).
+  uint32_t turns_taken;
+  // Published turns never taken: replaced by a newer one, or discarded
+  // by `radarloc_reset`.
+  uint32_t turns_dropped;
+  // Turns dropped for more than 4 missing rows in a run.
+  uint32_t turns_torn;
+  // Missing slots filled.
+  uint32_t slots_filled;
+  // Rows dropped as duplicates or late.
+  uint32_t rows_dropped;
+  // Rows whose encoder angle matched no slot.
+  uint32_t rows_unmatched;
+} radarloc_ingest_stats;
+
 #ifdef __cplusplus
 extern "C" {
 #endif // __cplusplus
+
+// The name of a status value, e.g. `"RADARLOC_ERROR_ROW_LENGTH"` (a static
+// string); `"unknown"` for any other integer. Takes a plain `int`, not the
+// enum: a C caller may pass any value, and a Rust enum parameter holding
+// one outside it would be undefined behaviour.
+const char *radarloc_status_name(int32_t status);
+
+// Fills `*config` with the defaults (99 % gate, 5 rejections, 50 m) and the
+// fix noise calibrated into `blob` (validated completely).
+// `RADARLOC_ERROR_NOT_CALIBRATED` if the blob has none.
+//
+// # Safety
+// `blob` points to `blob_len` readable bytes; `config` to a writable
+// `radarloc_filter_config`.
+radarloc_status radarloc_filter_config_from_blob(const uint8_t *blob,
+                                                 size_t blob_len,
+                                                 radarloc_filter_config *config);
+
+// Initialises `*filter` (waiting for its first fix) from `*config`.
+// On error `*filter` is left as it was.
+//
+// # Safety
+// `filter` points to a writable `radarloc_filter`; `config` to a readable
+// `radarloc_filter_config`.
+radarloc_status radarloc_filter_init(radarloc_filter *filter, const radarloc_filter_config *config);
+
+// Moves the filter by an odometry increment in the vehicle frame at the
+// previous scan (`dx_m` forward, `dy_m` right, `dyaw_rad` about down) with
+// its covariance `q` (row-major 3×3: forward m², right m², yaw rad²).
+// Before the first fix it does nothing.
+//
+// # Safety
+// `filter` as for `radarloc_filter_init`; `q` points to 9 readable floats.
+radarloc_status radarloc_filter_predict(radarloc_filter *filter,
+                                        float dx_m,
+                                        float dy_m,
+                                        float dyaw_rad,
+                                        const float *q);
+
+// Fuses `*pose` (from `radarloc_get_pose`; its `local`, `origin` and
+// `rotation` are used). The outcome is the state's `status`.
+//
+// # Safety
+// `filter` as for `radarloc_filter_init`; `pose` points to a readable `radarloc_pose`.
+radarloc_status radarloc_filter_update(radarloc_filter *filter, const radarloc_pose *pose);
+
+// Copies the filter's state into `*out`.
+//
+// # Safety
+// `filter` as for `radarloc_filter_init`; `out` points to a writable
+// `radarloc_filter_state`.
+radarloc_status radarloc_filter_get_state(radarloc_filter *filter, radarloc_filter_state *out);
 
 // Initialises `ctx` as a MICRO localizer: validates the blob completely
 // (integrity, then every table against the compiled network) and binds the
@@ -349,104 +401,6 @@ radarloc_status radarloc_get_pose(radarloc_context *ctx, radarloc_pose *out);
 // `ctx` as for `radarloc_micro_init`; from the task with the row
 // interrupt masked, not during `radarloc_run_staged`.
 radarloc_status radarloc_reset(radarloc_context *ctx);
-
-// The name of a status value, e.g. `"RADARLOC_ERROR_ROW_LENGTH"` (a static
-// string); `"unknown"` for any other integer. Takes a plain `int`, not the
-// enum: a C caller may pass any value, and a Rust enum parameter holding
-// one outside it would be undefined behaviour.
-const char *radarloc_status_name(int32_t status);
-
-// Fills `*config` with the defaults (99 % gate, 5 rejections, 50 m) and the
-// fix noise calibrated into `blob` (validated completely).
-// `RADARLOC_ERROR_NOT_CALIBRATED` if the blob has none.
-//
-// # Safety
-// `blob` points to `blob_len` readable bytes; `config` to a writable
-// `radarloc_filter_config`.
-radarloc_status radarloc_filter_config_from_blob(const uint8_t *blob,
-                                                 size_t blob_len,
-                                                 radarloc_filter_config *config);
-
-// Initialises `*filter` (waiting for its first fix) from `*config`.
-// On error `*filter` is left as it was.
-//
-// # Safety
-// `filter` points to a writable `radarloc_filter`; `config` to a readable
-// `radarloc_filter_config`.
-radarloc_status radarloc_filter_init(radarloc_filter *filter, const radarloc_filter_config *config);
-
-// Moves the filter by an odometry increment in the vehicle frame at the
-// previous scan (`dx_m` forward, `dy_m` right, `dyaw_rad` about down) with
-// its covariance `q` (row-major 3×3: forward m², right m², yaw rad²).
-// Before the first fix it does nothing.
-//
-// # Safety
-// `filter` as for `radarloc_filter_init`; `q` points to 9 readable floats.
-radarloc_status radarloc_filter_predict(radarloc_filter *filter,
-                                        float dx_m,
-                                        float dy_m,
-                                        float dyaw_rad,
-                                        const float *q);
-
-// Fuses `*pose` (from `radarloc_get_pose`; its `local`, `origin` and
-// `rotation` are used). The outcome is the state's `status`.
-//
-// # Safety
-// `filter` as for `radarloc_filter_init`; `pose` points to a readable `radarloc_pose`.
-radarloc_status radarloc_filter_update(radarloc_filter *filter, const radarloc_pose *pose);
-
-// Copies the filter's state into `*out`.
-//
-// # Safety
-// `filter` as for `radarloc_filter_init`; `out` points to a writable
-// `radarloc_filter_state`.
-radarloc_status radarloc_filter_get_state(radarloc_filter *filter, radarloc_filter_state *out);
-
-// Fills `*config` with the defaults (99 % gate, 5 rejections, 50 m) and the
-// fix noise calibrated into `blob` (validated completely).
-// `RADARLOC_ERROR_NOT_CALIBRATED` if the blob has none.
-//
-// # Safety
-// `blob` points to `blob_len` readable bytes; `config` to a writable
-// `radarloc_filter_config`.
-radarloc_status radarloc_filter_config_from_blob(const uint8_t *blob,
-                                                 size_t blob_len,
-                                                 radarloc_filter_config *config);
-
-// Initialises `*filter` (waiting for its first fix) from `*config`.
-// On error `*filter` is left as it was.
-//
-// # Safety
-// `filter` points to a writable `radarloc_filter`; `config` to a readable
-// `radarloc_filter_config`.
-radarloc_status radarloc_filter_init(radarloc_filter *filter, const radarloc_filter_config *config);
-
-// Moves the filter by an odometry increment in the vehicle frame at the
-// previous scan (`dx_m` forward, `dy_m` right, `dyaw_rad` about down) with
-// its covariance `q` (row-major 3×3: forward m², right m², yaw rad²).
-// Before the first fix it does nothing.
-//
-// # Safety
-// `filter` as for `radarloc_filter_init`; `q` points to 9 readable floats.
-radarloc_status radarloc_filter_predict(radarloc_filter *filter,
-                                        float dx_m,
-                                        float dy_m,
-                                        float dyaw_rad,
-                                        const float *q);
-
-// Fuses `*pose` (from `radarloc_get_pose`; its `local`, `origin` and
-// `rotation` are used). The outcome is the state's `status`.
-//
-// # Safety
-// `filter` as for `radarloc_filter_init`; `pose` points to a readable `radarloc_pose`.
-radarloc_status radarloc_filter_update(radarloc_filter *filter, const radarloc_pose *pose);
-
-// Copies the filter's state into `*out`.
-//
-// # Safety
-// `filter` as for `radarloc_filter_init`; `out` points to a writable
-// `radarloc_filter_state`.
-radarloc_status radarloc_filter_get_state(radarloc_filter *filter, radarloc_filter_state *out);
 
 #ifdef __cplusplus
 }  // extern "C"

@@ -11,8 +11,9 @@ fn header_is_current() {
     let mut generated = Vec::new();
     cbindgen::Builder::new()
         .with_config(config)
+        // The module root only: cbindgen follows its `mod` declarations
+        // (filter, init, rows), so each function is declared once.
         .with_src(dir.join("../radarloc-core/src/capi/mod.rs"))
-        .with_src(dir.join("../radarloc-core/src/capi/filter.rs"))
         .generate()
         .expect("cbindgen")
         .write(&mut generated);

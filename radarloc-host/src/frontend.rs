@@ -9,17 +9,34 @@ use radarloc_core::{CartesianGrid, ScanGeometry};
 use crate::dataset::oxford::RadarScan;
 use crate::reference::cartesian::{polar_to_cartesian_u8, Sampling};
 
-/// The built-in table for `grid` if there is one, else one built now (its
-/// storage lives as long as the program: a host tool builds a handful).
+/// Tables built for grids that are not built in, each once per process.
+type BuiltTables = Vec<(ScanGeometry, CartesianGrid, PolarLut<'static>)>;
+
+/// The built-in table for `grid` if there is one, else the one built for
+/// this geometry and grid: built on the first call and kept in a
+/// process-wide cache, so a table's storage is allocated once per distinct
+/// grid however often it is asked for (a host tool uses a handful).
 pub fn lut_for(
     geometry: ScanGeometry,
     grid: CartesianGrid,
 ) -> Result<PolarLut<'static>, radarloc_core::Error> {
+    static BUILT: std::sync::Mutex<BuiltTables> = std::sync::Mutex::new(Vec::new());
     if let Some(lut) = builtin::find(&geometry, &grid) {
         return Ok(*lut);
     }
-    let storage = vec![LutEntry::ZERO; PolarLut::capacity_for(&grid)].leak();
-    PolarLut::build(geometry, grid, storage)
+    // A poisoned lock still holds valid tables: each is pushed whole.
+    let mut built = BUILT
+        .lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner);
+    if let Some((_, _, lut)) = built.iter().find(|(g, c, _)| *g == geometry && *c == grid) {
+        return Ok(*lut);
+    }
+    let mut storage = vec![LutEntry::ZERO; PolarLut::capacity_for(&grid)];
+    // Built into owned storage first: a grid the core refuses leaks nothing.
+    PolarLut::build(geometry, grid, &mut storage)?;
+    let lut = PolarLut::build(geometry, grid, storage.leak())?;
+    built.push((geometry, grid, lut));
+    Ok(lut)
 }
 
 /// One scan through the core's whole-scan converter.
@@ -273,4 +290,25 @@ pub fn compare_with_sdk(
         centre,
         largest: diffs,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_custom_grid_is_built_once_and_shared() {
+        let grid = CartesianGrid::new(48, 1.25);
+        let a = lut_for(ScanGeometry::CTS350X, grid).unwrap();
+        let b = lut_for(ScanGeometry::CTS350X, grid).unwrap();
+        assert!(std::ptr::eq(a.entries(), b.entries()), "the cached table");
+        let other = lut_for(ScanGeometry::CTS350X, CartesianGrid::new(48, 1.5)).unwrap();
+        assert!(!std::ptr::eq(a.entries(), other.entries()));
+        // A built-in grid is the built-in table.
+        let builtin = lut_for(ScanGeometry::CTS350X, CartesianGrid::new(256, 0.5)).unwrap();
+        assert!(std::ptr::eq(
+            builtin.entries(),
+            builtin::GRID_256_0_5.entries()
+        ));
+    }
 }

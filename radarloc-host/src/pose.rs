@@ -95,6 +95,11 @@ pub fn normalization(targets: &[Target]) -> ([f32; 3], [f32; 3]) {
     (mean.map(|v| v as f32), std.map(|v| v as f32))
 }
 
+/// Yaw (rad, Z-Y-X) of a unit quaternion (w, x, y, z).
+pub fn yaw_of([w, x, y, z]: [f64; 4]) -> f64 {
+    (2.0 * (w * z + x * y)).atan2(1.0 - 2.0 * (y * y + z * z))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

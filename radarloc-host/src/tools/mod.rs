@@ -1,6 +1,7 @@
 //! The model tools between training and the device.
 //!
 //! - [`equalize`]: per-channel range equalization across concatenations (before PTQ).
+//! - [`groups`]: quantization groups: ranges, fixed and per-buffer int8 parameters.
 //! - [`ptq`]: calibration and post-training quantization to a [`ptq::QuantModel`].
 //! - [`trained_ranges`]: the activation ranges of quantization-aware
 //!   training, used instead of calibration (`pack --ranges`).
@@ -15,6 +16,7 @@ pub mod blob;
 pub mod equalize;
 pub mod golden;
 pub mod graph_desc;
+pub mod groups;
 pub mod inspect;
 pub mod ptq;
 pub mod quant_error;

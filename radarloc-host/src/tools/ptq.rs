@@ -12,15 +12,16 @@
 //! - last layers: int32 accumulators dequantized to f32 with s_in·s_w\[c\];
 //! - sigmoid: 256-entry table for its input's quantization, output 1/256, −128.
 
-use radarloc_core::blob::BufferRecord;
 use radarloc_core::model::graph::{BufferKind, OpKind};
 use radarloc_core::ScanGeometry;
 
 use crate::error::ModelError;
-use crate::graph::HostGraph;
 pub use crate::quantized::{QuantModel, QuantOp};
 use crate::reference::float::FloatModel;
 use crate::reference::tflite::quantize_multiplier;
+pub use crate::tools::groups::{
+    buffer_quantization, fixed_quantization, quant_params, GroupRange, INPUT_QUANT, SIGMOID_QUANT,
+};
 
 /// The calibration report: one line per int8 quantization group that saw
 /// values, with the op that first writes it, the range seen, the scale and
@@ -61,16 +62,6 @@ pub fn calibration_report(model: &FloatModel, ranges: &[GroupRange]) -> String {
     text
 }
 
-/// The input image's fixed quantization: real = pixel/255, q = pixel − 128.
-pub const INPUT_QUANT: BufferRecord = BufferRecord {
-    scale: 1.0 / 255.0,
-    zero_point: -128,
-};
-/// The sigmoid's fixed output quantization.
-pub const SIGMOID_QUANT: BufferRecord = BufferRecord {
-    scale: 1.0 / 256.0,
-    zero_point: -128,
-};
 /// Bias magnitudes are kept below this (so accumulators cannot overflow).
 const BIAS_LIMIT: f64 = (1u32 << 24) as f64;
 
@@ -80,36 +71,6 @@ impl QuantOp {
         let (m, s) = quantize_multiplier(real);
         self.multiplier = vec![m];
         self.shift = vec![s];
-    }
-}
-
-/// The calibrated range of one quantization group.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct GroupRange {
-    /// Smallest value seen.
-    pub min: f32,
-    /// Largest value seen.
-    pub max: f32,
-    /// Values seen.
-    pub count: u64,
-    /// Values outside the range finally used (percentile calibration).
-    pub clipped: u64,
-    /// The range used.
-    pub lo: f32,
-    /// The range used.
-    pub hi: f32,
-}
-
-impl Default for GroupRange {
-    fn default() -> Self {
-        Self {
-            min: f32::INFINITY,
-            max: f32::NEG_INFINITY,
-            count: 0,
-            clipped: 0,
-            lo: 0.0,
-            hi: 0.0,
-        }
     }
 }
 
@@ -175,68 +136,6 @@ pub fn calibrate(
         }
     }
     Ok(ranges)
-}
-
-/// Asymmetric int8 parameters covering [lo, hi] (which contains 0).
-pub fn quant_params(lo: f32, hi: f32) -> BufferRecord {
-    let (lo, hi) = (f64::from(lo.min(0.0)), f64::from(hi.max(0.0)));
-    let scale = if hi > lo {
-        (hi - lo) / 255.0
-    } else {
-        1.0 / 255.0
-    };
-    let zp = (-128.0 - lo / scale).round().clamp(-128.0, 127.0);
-    BufferRecord {
-        scale: scale as f32,
-        zero_point: zp as i8,
-    }
-}
-
-/// The groups whose quantization is fixed (the input's, the sigmoid
-/// output's), by group; `None` where it is calibrated (or trained).
-pub fn fixed_quantization(g: &HostGraph) -> Vec<Option<BufferRecord>> {
-    let mut fixed: Vec<Option<BufferRecord>> = vec![None; g.buffer_count()];
-    for op in g.ops() {
-        let group = usize::from(g.buffers()[usize::from(op.output.buffer)].group);
-        match op.kind {
-            OpKind::Quantize => fixed[group] = Some(INPUT_QUANT),
-            OpKind::Sigmoid => fixed[group] = Some(SIGMOID_QUANT),
-            // Calibrated.
-            OpKind::Conv { .. }
-            | OpKind::Affine { .. }
-            | OpKind::MaxPool { .. }
-            | OpKind::AvgPool { .. }
-            | OpKind::Upsample2x
-            | OpKind::Mean { .. }
-            | OpKind::Mul
-            | OpKind::Add { .. }
-            | OpKind::GlobalAvgPool
-            | OpKind::FullyConnected { .. } => {}
-        }
-    }
-    fixed
-}
-
-/// Per-buffer quantization: fixed for the input and the sigmoid's output,
-/// calibrated for everything else, shared within each group.
-pub fn buffer_quantization(g: &HostGraph, ranges: &[GroupRange]) -> Vec<BufferRecord> {
-    let fixed = fixed_quantization(g);
-    g.buffers()
-        .iter()
-        .map(|b| {
-            let group = usize::from(b.group);
-            match b.kind {
-                // f32 outputs: not int8, the record is a placeholder.
-                BufferKind::Output => BufferRecord {
-                    scale: 1.0,
-                    zero_point: 0,
-                },
-                BufferKind::Int8 => {
-                    fixed[group].unwrap_or_else(|| quant_params(ranges[group].lo, ranges[group].hi))
-                }
-            }
-        })
-        .collect()
 }
 
 /// Symmetric per-channel int8 weights of `rows` (one row per output channel)

@@ -22,7 +22,7 @@ use radarloc_core::model::graph::BufferKind;
 use radarloc_core::model::ModelConfig;
 
 use crate::graph::HostGraph;
-use crate::tools::ptq::{fixed_quantization, GroupRange};
+use crate::tools::groups::{fixed_quantization, GroupRange};
 
 /// The `format` field's value.
 pub const FORMAT: &str = "radarloc-trained-ranges";

@@ -15,12 +15,8 @@
 use radarloc_core::filter::FixNoise;
 
 use crate::eval::ScanResult;
-use crate::pose::exp_quaternion;
-
-/// Yaw (rad, Z-Y-X) of a unit quaternion (w, x, y, z).
-pub fn yaw_of([w, x, y, z]: [f64; 4]) -> f64 {
-    (2.0 * (w * z + x * y)).atan2(1.0 - 2.0 * (y * y + z * z))
-}
+use crate::pose::{exp_quaternion, yaw_of};
+use crate::tracking::odometry::seed_of;
 
 /// The estimate's error in the true vehicle frame: along-track and
 /// across-track (m), yaw (rad, wrapped).
@@ -160,12 +156,4 @@ pub fn tune(
         }
     }
     Ok(best.map_or((base, [1.0, 1.0]), |(_, f, k)| (f, k)))
-}
-
-/// 64-bit FNV-1a of a sequence name: its odometry-noise seed, the same in
-/// `pack` and `eval --filter`.
-pub fn seed_of(name: &str) -> u64 {
-    name.bytes().fold(0xcbf2_9ce4_8422_2325, |h, b| {
-        (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)
-    })
 }

@@ -169,6 +169,14 @@ pub fn compose(records: &[OdometryRecord], from: i64, to: i64) -> Option<Odometr
     })
 }
 
+/// 64-bit FNV-1a of a sequence name: its odometry-noise seed, the same in
+/// `pack` and `eval --filter`.
+pub fn seed_of(name: &str) -> u64 {
+    name.bytes().fold(0xcbf2_9ce4_8422_2325, |h, b| {
+        (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -255,7 +263,7 @@ pub fn write_noisy(
             std::io::Error::new(std::io::ErrorKind::NotFound, "no gt/radar_odometry.csv"),
         )
     })?;
-    let noisy = noise.apply(exact, crate::tracking::fix_noise::seed_of(&seq.name()));
+    let noisy = noise.apply(exact, seed_of(&seq.name()));
     write_csv(&dir.join(NOISY_ODOMETRY), &noisy)?;
     let json = serde_json::to_string_pretty(noise).unwrap_or_default();
     std::fs::write(dir.join("gt/odometry_noise.json"), json)
@@ -289,10 +297,7 @@ mod file_tests {
         let exact = seq.odometry().unwrap();
         assert_eq!(n, exact.len());
         let written: Vec<OdometryRecord> = read_csv(&dir.join(NOISY_ODOMETRY)).unwrap();
-        let drawn = OdometryNoise::WHEEL_GYRO.apply(
-            exact,
-            crate::tracking::fix_noise::seed_of("2019-01-10-13-30-44"),
-        );
+        let drawn = OdometryNoise::WHEEL_GYRO.apply(exact, seed_of("2019-01-10-13-30-44"));
         assert_eq!(written, drawn);
         assert_ne!(written.as_slice(), exact);
     }

@@ -7,8 +7,7 @@ use radarloc_core::Pose;
 
 use crate::dataset::oxford::OdometryRecord;
 use crate::eval::ScanResult;
-use crate::pose::exp_quaternion;
-use crate::tracking::fix_noise::yaw_of;
+use crate::pose::{exp_quaternion, yaw_of};
 use crate::tracking::odometry::{compose, OdometryNoise};
 
 /// How a sequence is tracked.

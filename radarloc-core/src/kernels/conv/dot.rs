@@ -23,8 +23,12 @@
 //! `SMLAD` wraps modulo 2³² like the portable sum, so both give the same
 //! bits.
 
-use super::im2col::MAX_TAPS;
 use crate::error::Error;
+
+/// Taps (`cin·k²`) a column holds: the im2col staging column and the two
+/// pre-split ones ([`Columns`]) are 2.5 KiB of stack with the `dsp`
+/// feature. MICRO's largest patch is 432 (3×3 over 48 channels).
+pub(super) const MAX_TAPS: usize = 512;
 
 /// Two pixels' columns, as [`dot_2x2`] reads them.
 pub(super) struct Columns {

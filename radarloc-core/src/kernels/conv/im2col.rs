@@ -15,14 +15,9 @@
 
 use super::super::params::{Activation, OffsetParams, Window};
 use super::super::requant::{pairs, ChannelRequant, OutputRange};
-use super::dot::{dot_2x2, pairs_2x2, Columns};
+use super::dot::{dot_2x2, pairs_2x2, Columns, MAX_TAPS};
 use super::Conv;
 use crate::error::Error;
-
-/// Taps (`cin·k²`) a column holds: the staging column and the two
-/// pre-split ones ([`super::dot::Columns`]) are 2.5 KiB of stack with the
-/// `dsp` feature. MICRO's largest patch is 432 (3×3 over 48 channels).
-pub(super) const MAX_TAPS: usize = 512;
 
 /// Output channels whose decoded requantization fits the stack table
 /// (12 B each: 768 B). MICRO's widest convolution has 64 (transition 2);

@@ -155,7 +155,7 @@ impl Localize {
                 continue;
             };
             let cfg = TrackConfig {
-                seed: radarloc_host::tracking::fix_noise::seed_of(name),
+                seed: radarloc_host::tracking::odometry::seed_of(name),
                 ..cfg
             };
             let tracked = track(raw, ts, odo, &cfg, None)?;
@@ -373,7 +373,7 @@ impl Eval {
                 let ts: Vec<i64> = seq.scan_timestamps().collect();
                 // One noise draw per sequence, reproducible from its name.
                 let cfg = TrackConfig {
-                    seed: radarloc_host::tracking::fix_noise::seed_of(name),
+                    seed: radarloc_host::tracking::odometry::seed_of(name),
                     ..*cfg
                 };
                 let tracked = track(raw, &ts, odo, &cfg, None)?;

@@ -1,0 +1,303 @@
+//! The requantization loops in Armv7E-M assembly (feature `dsp`): the
+//! short form of [`ChannelRequant`] on two accumulators at a time, the
+//! lane-wise clamp, one channel's output row, and the im2col schedule's
+//! two-pixel output loop ([`pairs`]). Without `dsp` the same names exist
+//! and do nothing, so the kernels' portable loops requantize every output.
+//! The portable arithmetic they must equal bit for bit is in [`super`].
+
+use super::{ChannelRequant, OutputRange};
+
+/// The short form on two accumulators `{x}`, `{y}` of one channel with
+/// the output offset folded into `{rnd}` (registers `{base}` = the base,
+/// `{mult}` = M0, `{right}` = the right shift, `{h}` scratch):
+/// `h = SMMULR(2·(base + a), M0)`, `q = (h + round' − [h < 0]) >> right`,
+/// saturated to `i8`, then both bytes in one halfword of `{x}`.
+#[cfg(all(feature = "dsp", target_arch = "arm"))]
+macro_rules! short_pair {
+    () => {
+        concat!(
+            "add {x}, {base}, {x}, lsl #1\n",
+            "smmulr {h}, {x}, {mult}\n",
+            "add {x}, {h}, {rnd}\n",
+            "add {x}, {x}, {h}, asr #31\n",
+            "asr {x}, {x}, {right}\n",
+            "ssat {x}, #8, {x}\n",
+            "add {y}, {base}, {y}, lsl #1\n",
+            "smmulr {h}, {y}, {mult}\n",
+            "add {y}, {h}, {rnd}\n",
+            "add {y}, {y}, {h}, asr #31\n",
+            "asr {y}, {y}, {right}\n",
+            "ssat {y}, #8, {y}\n",
+            "bfi {x}, {y}, #8, #8\n",
+        )
+    };
+}
+
+/// Both bytes of `{x}` clamped lane-wise to `[min, max]` (registers holding
+/// the limit in bytes 0 and 1): the max, then the min, `{h}` scratch.
+#[cfg(all(feature = "dsp", target_arch = "arm"))]
+macro_rules! clamp_pair {
+    ($min:literal, $max:literal) => {
+        concat!(
+            "ssub8 {h}, {x}, ",
+            $min,
+            "\n",
+            "sel {x}, {x}, ",
+            $min,
+            "\n",
+            "ssub8 {h}, {x}, ",
+            $max,
+            "\n",
+            "sel {x}, ",
+            $max,
+            ", {x}\n",
+        )
+    };
+}
+
+/// The two-pixel output loop of the im2col schedule in assembly: every
+/// channel's pair of accumulators requantized in the short form and stored
+/// as one halfword (13.5 instructions an output on a Cortex-M4, against
+/// ~30 for the compiled loop, which spilled the layer's constants).
+#[cfg(all(feature = "dsp", target_arch = "arm"))]
+#[allow(unsafe_code)] // one loop of loads, DSP arithmetic and halfword stores
+pub(in crate::kernels) mod pairs {
+    use super::super::{ChannelRequant, OutputRange};
+    use core::arch::asm;
+
+    /// A layer's channels with the output offset folded in
+    /// ([`ChannelRequant::fold_offset`]): only [`requantize`] and the
+    /// short form with a zero offset ([`PairTable::rest_range`]) may use
+    /// them.
+    pub(in crate::kernels) struct PairTable<'a> {
+        channels: &'a [ChannelRequant],
+        min2: u32,
+        max2: u32,
+    }
+
+    impl<'a> PairTable<'a> {
+        /// Folds `range`'s offset into every channel; `None` (nothing
+        /// changed) if one does not allow it.
+        pub(in crate::kernels) fn new(
+            channels: &'a mut [ChannelRequant],
+            range: &OutputRange,
+        ) -> Option<Self> {
+            if !channels
+                .iter()
+                .all(|c| c.folded_round(range.offset).is_some())
+            {
+                return None;
+            }
+            for c in channels.iter_mut() {
+                c.fold_offset(range.offset);
+            }
+            Some(Self {
+                channels,
+                min2: range.min2,
+                max2: range.max2,
+            })
+        }
+
+        /// The channels, for the outputs [`requantize`] does not take.
+        pub(in crate::kernels) fn channels(&self) -> &[ChannelRequant] {
+            self.channels
+        }
+
+        /// The range those outputs requantize with: the offset is folded.
+        pub(in crate::kernels) fn rest_range(&self) -> OutputRange {
+            OutputRange {
+                offset: 0,
+                min: self.min2 as u8 as i8 as i32,
+                max: self.max2 as u8 as i8 as i32,
+                min2: self.min2,
+                max2: self.max2,
+            }
+        }
+    }
+
+    /// Channel `c < lanes.len()` (and `< table` channels): its two
+    /// accumulators `lanes[c]` into `out[c·plane + p]` and the byte after
+    /// it. `false` (nothing written) if an operand is short.
+    pub(in crate::kernels) fn requantize(
+        table: &PairTable<'_>,
+        lanes: &[[i32; 2]],
+        out: &mut [i8],
+        p: usize,
+        plane: usize,
+    ) -> bool {
+        let n = lanes.len();
+        let fits = n
+            .checked_sub(1)
+            .and_then(|last| last.checked_mul(plane))
+            .and_then(|at| at.checked_add(p + 2))
+            .is_some_and(|end| end <= out.len());
+        if n == 0 || n > table.channels.len() || !fits {
+            return false;
+        }
+        let ch = table.channels.as_ptr();
+        // SAFETY: reads `n` channel records (16 bytes each, `repr(C)`:
+        // base at 0, multiplier 4, round 8, right 13) and `n` lane pairs
+        // (8 bytes, word-aligned), all inside their slices (`n` checked
+        // against both); writes the halfword at `c·plane + p` for
+        // `c < n`, inside `out` (the last one ends at
+        // `(n − 1)·plane + p + 2 ≤ out.len()`, checked). STRH may be
+        // unaligned on Armv7E-M / Armv8-M Mainline. The two limit words
+        // are kept in 8 bytes of stack the block allocates and frees (no
+        // calls in between). Flags are clobbered (SSUB8 sets GE).
+        unsafe {
+            asm!(
+                "sub sp, sp, #8",
+                "strd {x}, {y}, [sp]",
+                "2:",
+                "ldrd {base}, {mult}, [{ch}], #16",
+                "ldr {rnd}, [{ch}, #-8]",
+                "ldrb {right}, [{ch}, #-3]",
+                "lsl {base}, {base}, #1",
+                "ldrd {x}, {y}, [{acc}], #8",
+                short_pair!(),
+                "ldrd {base}, {mult}, [sp]",
+                clamp_pair!("{base}", "{mult}"),
+                "strh {x}, [{out}]",
+                "add {out}, {out}, {plane}",
+                "cmp {ch}, {end}",
+                "bne 2b",
+                "add sp, sp, #8",
+                ch = inout(reg) ch => _,
+                end = in(reg) ch.wrapping_add(n),
+                acc = inout(reg) lanes.as_ptr() => _,
+                out = inout(reg) out.as_mut_ptr().wrapping_add(p) => _,
+                plane = in(reg) plane,
+                base = out(reg) _,
+                mult = out(reg) _,
+                rnd = out(reg) _,
+                right = out(reg) _,
+                x = inout(reg) table.min2 => _,
+                y = inout(reg) table.max2 => _,
+                h = out(reg) _,
+            );
+        }
+        true
+    }
+}
+
+#[cfg(all(feature = "dsp", target_arch = "arm"))]
+#[allow(unsafe_code)] // one loop of loads, DSP arithmetic and halfword stores
+impl ChannelRequant {
+    /// One channel's output row in the short form: lanes `lane`,
+    /// `lane + 1` of each block (two adjacent pixels) into two bytes of
+    /// `out`, for `min(out.len() / 2, blocks.len())` blocks. `false`
+    /// (nothing written) unless the channel allows the folded form
+    /// ([`ChannelRequant::folded_round`]) and `lane ≤ 2`. 10.5
+    /// instructions an output on a Cortex-M4, the channel's constants in
+    /// registers for the whole row.
+    #[inline(always)]
+    pub(in crate::kernels) fn requantize_row(
+        &self,
+        range: &OutputRange,
+        blocks: &[[i32; 4]],
+        lane: usize,
+        out: &mut [i8],
+    ) -> bool {
+        let n = (out.len() / 2).min(blocks.len());
+        let Some(round) = self.folded_round(range.offset) else {
+            return false;
+        };
+        if n == 0 || lane > 2 {
+            return n == 0;
+        }
+        let acc = blocks.as_ptr().cast::<i32>().wrapping_add(lane);
+        let dst = out.as_mut_ptr();
+        // SAFETY: reads lanes `lane`, `lane + 1` (≤ 3, checked) of the
+        // first `n ≤ blocks.len()` blocks (16 bytes each, word-aligned:
+        // LDRD with post-increment 16) and writes `2·n ≤ out.len()` bytes
+        // of `out` as halfwords (STRH may be unaligned on Armv7E-M /
+        // Armv8-M Mainline). No stack; flags clobbered (SSUB8 sets GE).
+        unsafe {
+            core::arch::asm!(
+                "2:",
+                "ldrd {x}, {y}, [{acc}], #16",
+                short_pair!(),
+                clamp_pair!("{min2}", "{max2}"),
+                "strh {x}, [{out}], #2",
+                "cmp {out}, {end}",
+                "bne 2b",
+                acc = inout(reg) acc => _,
+                out = inout(reg) dst => _,
+                end = in(reg) dst.wrapping_add(2 * n),
+                base = in(reg) self.base.wrapping_shl(1),
+                mult = in(reg) self.multiplier,
+                rnd = in(reg) round,
+                right = in(reg) u32::from(self.right),
+                min2 = in(reg) range.min2,
+                max2 = in(reg) range.max2,
+                x = out(reg) _,
+                y = out(reg) _,
+                h = out(reg) _,
+                options(nostack)
+            );
+        }
+        true
+    }
+}
+
+#[cfg(not(all(feature = "dsp", target_arch = "arm")))]
+impl ChannelRequant {
+    /// No assembly without the `dsp` feature: `false`, nothing written.
+    #[inline(always)]
+    pub(in crate::kernels) fn requantize_row(
+        &self,
+        _: &OutputRange,
+        _: &[[i32; 4]],
+        _: usize,
+        _: &mut [i8],
+    ) -> bool {
+        false
+    }
+}
+
+/// Without the `dsp` feature there is no assembly loop: a table is never
+/// built, and the kernels' portable loops requantize every output.
+#[cfg(not(all(feature = "dsp", target_arch = "arm")))]
+pub(in crate::kernels) mod pairs {
+    use super::super::{ChannelRequant, OutputRange};
+
+    /// Never constructed (uninhabited) without the `dsp` feature.
+    pub(in crate::kernels) enum PairTable<'a> {
+        #[allow(dead_code)] // uninhabited: the lifetime's only carrier
+        Never(core::convert::Infallible, &'a ()),
+    }
+
+    impl<'a> PairTable<'a> {
+        /// Always `None`.
+        pub(in crate::kernels) fn new(
+            _: &'a mut [ChannelRequant],
+            _: &OutputRange,
+        ) -> Option<Self> {
+            None
+        }
+
+        pub(in crate::kernels) fn channels(&self) -> &[ChannelRequant] {
+            match *self {
+                Self::Never(never, _) => match never {},
+            }
+        }
+
+        pub(in crate::kernels) fn rest_range(&self) -> OutputRange {
+            match *self {
+                Self::Never(never, _) => match never {},
+            }
+        }
+    }
+
+    pub(in crate::kernels) fn requantize(
+        table: &PairTable<'_>,
+        _: &[[i32; 2]],
+        _: &mut [i8],
+        _: usize,
+        _: usize,
+    ) -> bool {
+        match *table {
+            PairTable::Never(never, _) => match never {},
+        }
+    }
+}
