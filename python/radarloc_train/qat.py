@@ -1,5 +1,5 @@
 """Quantization-aware training: the int8 arithmetic of `radarloc pack`
-(DESIGN §4, `radarloc-host/src/tools/ptq.rs`) simulated in the forward
+(ARCHITECTURE.md §4, `radarloc-host/src/tools/ptq.rs`) simulated in the forward
 pass, so that the trained float weights are the ones that survive PTQ.
 
 What is simulated, as `pack` will quantize it:

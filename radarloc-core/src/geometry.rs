@@ -1,4 +1,4 @@
-//! Polar scan and Cartesian grid geometry (DESIGN §3).
+//! Polar scan and Cartesian grid geometry (ARCHITECTURE.md §3).
 //!
 //! This file is also compiled into `build.rs` (which generates the static
 //! lookup tables), so it depends on nothing but `core` and [`crate::error`].

@@ -1,6 +1,6 @@
 //! `radarloc-host`: the std half of RadarLoc for embedded targets.
 //!
-//! The modules follow the data flow of DESIGN §2:
+//! The modules follow the data flow of ARCHITECTURE.md §2:
 //!
 //! - [`dataset`]: scans and poses in (the Oxford layout, the `ScanSource`
 //!   seam).

@@ -1,4 +1,4 @@
-//! int8 kernels (DESIGN §4, `docs/blob-format.md` "Arithmetic").
+//! int8 kernels (ARCHITECTURE.md §4, `docs/blob-format.md` "Arithmetic").
 //!
 //! Named and parameterised as TFLite Micro / CMSIS-NN name them:
 //! `input_offset` is −(input zero point), `output_offset` the output zero

@@ -1,4 +1,4 @@
-//! Polar→Cartesian front end (DESIGN §3): Oxford SDK
+//! Polar→Cartesian front end (ARCHITECTURE.md §3): Oxford SDK
 //! `radar_polar_to_cartesian` semantics, driven by a fixed-point lookup table
 //! that lives in flash.
 //!

@@ -1,6 +1,6 @@
 //! The reference of the polar→Cartesian front end: the Oxford SDK's
 //! `radar_polar_to_cartesian`, one pixel at a time over the whole grid, in
-//! the SDK's own float32 arithmetic (DESIGN §3, `docs/frontend.md`) —
+//! the SDK's own float32 arithmetic (ARCHITECTURE.md §3, `docs/frontend.md`) —
 //! written from the SDK's description, deliberately not sharing code with
 //! the core (which uses symmetry and a fixed-point table).
 

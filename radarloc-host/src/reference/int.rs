@@ -1,5 +1,5 @@
 //! The integer reference: runs a [`QuantModel`] with plain loops, exactly
-//! the arithmetic of DESIGN §4 / `docs/blob-format.md`, nothing optimized.
+//! the arithmetic of ARCHITECTURE.md §4 / `docs/blob-format.md`, nothing optimized.
 //! It shares no kernel code with the core: the core must match it bit for
 //! bit, layer by layer. Accumulators wrap modulo 2³², as the format defines.
 

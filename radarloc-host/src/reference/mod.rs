@@ -1,4 +1,4 @@
-//! The independent references the core is checked against (DESIGN §6).
+//! The independent references the core is checked against (ARCHITECTURE.md §7).
 //! None of them calls the core's kernels: each re-derives the arithmetic.
 //!
 //! - [`cartesian`]: the plain f64 polar→Cartesian front end (and the

@@ -2,7 +2,7 @@
 //!
 //! A DenseNet block's buffer holds the channels of several producers (the
 //! stem or transition, then every layer's 3×3 conv), and int8 gives the
-//! whole buffer one scale (DESIGN §4: a pool or a concatenation cannot
+//! whole buffer one scale (ARCHITECTURE.md §4: a pool or a concatenation cannot
 //! requantize). The producers' ranges differ by up to 50×: MICRO's stem
 //! writes values of RMS 0.8 into a buffer whose range is [−42, 25], so it
 //! keeps about 5 bits, and its error (SQNR 24.7 dB) is what every later

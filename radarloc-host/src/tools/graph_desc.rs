@@ -51,7 +51,7 @@ pub struct BufferDesc {
     /// `int8` (an activation) or `output` (a head output, f32).
     pub kind: &'static str,
     /// Quantization group: the first buffer sharing this one's scale and
-    /// zero point (DESIGN §4: concatenated tensors share their buffer's).
+    /// zero point (ARCHITECTURE.md §4: concatenated tensors share their buffer's).
     pub group: u16,
 }
 

@@ -1,4 +1,4 @@
-//! Post-training quantization (DESIGN §4): calibrate activation ranges on
+//! Post-training quantization (ARCHITECTURE.md §4): calibrate activation ranges on
 //! real images through the float reference, then quantize every op.
 //!
 //! - activations: int8 per tensor *group* (a buffer with all tensors placed

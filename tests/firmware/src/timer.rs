@@ -3,7 +3,7 @@
 //! Under `-icount shift=7` every instruction takes 2^7 ns of virtual time.
 //! On mps2-an386/an500 the timer (at `0x4000_0000`) runs at the 25 MHz
 //! system clock, so it advances 128 / 40 = 3.2 ticks per instruction:
-//! instructions = round(ticks·5/16) (DESIGN §8; DWT CYCCNT reads 0 on
+//! instructions = round(ticks·5/16) (ARCHITECTURE.md §8; DWT CYCCNT reads 0 on
 //! QEMU). On mps2-an505 the IoTKit's timer 0 sits at its secure alias
 //! `0x5000_0000` and runs at 20 MHz: 2.56 ticks per instruction,
 //! instructions = round(ticks·25/64).

@@ -108,7 +108,7 @@ impl View {
 }
 
 /// What an op computes. Float semantics are the network as trained; the
-/// int8 semantics of each are in DESIGN §4 and `docs/blob-format.md`.
+/// int8 semantics of each are in ARCHITECTURE.md §4 and `docs/blob-format.md`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum OpKind {
     /// u8 image → int8 input: `q = pixel − 128` (real = pixel/255).
