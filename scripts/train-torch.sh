@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The shipped model's training run in PyTorch (python/radarloc_train):
-# arm `gp` (L_gp, the shipped recipe) and, if asked for, arm `total`
+# arm `gp` (L_gp, the first arm) and, if asked for, arm `total`
 # (L_total with β_rel, γ_rel floored at 0), each a single-thread process
 # (on this 2-core machine two 1-thread processes train 1.4x faster in total
 # than one 2-thread process, and one leaves a core for other work).
