@@ -37,7 +37,7 @@ mkdir -p "$work" "$runs"
 cargo build --release -p radarloc-host --bin radarloc
 R=target/release/radarloc
 pip_ok=$(python3 -c 'import torch, safetensors, numpy' 2>/dev/null && echo yes || true)
-[ -n "$pip_ok" ] || python3 -m pip install --quiet --disable-pip-version-check ./python
+[ -n "$pip_ok" ] || python3 -m pip install --quiet --disable-pip-version-check -c python/constraints.txt ./python
 
 # 1. Simulate (done once every traversal has its timestamps).
 if [ ! -f "$data/world.json" ] || [ "$(ls "$data"/*/radar.timestamps 2>/dev/null | wc -l)" -lt 28 ]; then

@@ -26,14 +26,22 @@ cargo test --workspace
 # falls and which resumes exactly from its checkpoint.
 cargo test -p radarloc-host --features train --lib train
 
-# The PyTorch training path (python/radarloc_train, versions pinned in
+# The PyTorch training path (python/radarloc_train; tested ranges in
 # python/pyproject.toml): forward ≡ the host f32 reference within 1e-4 on
 # all four MICRO presets, a short run whose weights `radarloc pack` takes,
 # resume bit for bit, and a two-process torchrun (gloo) run.
-python3 -m pip install --quiet --disable-pip-version-check ./python
+# It runs in a virtual environment of its own (target/python-venv: it
+# sees the machine's packages but installs into itself) with the exact
+# versions of python/constraints.txt, and is linted (ruff, pinned).
+venv="$PWD/target/python-venv"
+[ -x "$venv/bin/python" ] || python3 -m venv --system-site-packages "$venv"
+PIP_CONSTRAINT="$PWD/python/constraints.txt" "$venv/bin/python" -m pip install --quiet \
+  --disable-pip-version-check ./python ruff
+"$venv/bin/ruff" check --config python/pyproject.toml python/
+"$venv/bin/ruff" format --check --config python/pyproject.toml python/
 cargo build --release -p radarloc-host --bin radarloc
 RADARLOC="$PWD/target/release/radarloc" OMP_NUM_THREADS=1 \
-  python3 -m unittest discover -s python/tests -v
+  "$venv/bin/python" -m unittest discover -s python/tests -v
 
 # The C API: header current (cbindgen), static library, a C program built
 # with gcc against both.

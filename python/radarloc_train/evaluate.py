@@ -49,7 +49,12 @@ def main(argv: list[str] | None = None) -> dict:
     ap.add_argument("--graph", required=True, help="`radarloc inspect --preset P --graph` output")
     ap.add_argument("--weights", required=True, help="exported weights (safetensors)")
     ap.add_argument("--ranges", help="the run's trained ranges: simulate pack --ranges' int8")
-    ap.add_argument("--rounding", choices=["tflite", "nearest"], default="tflite", help="with --ranges: the blob's rounding (bit-exact in fp32) or round to nearest once")
+    ap.add_argument(
+        "--rounding",
+        choices=["tflite", "nearest"],
+        default="tflite",
+        help="with --ranges: the blob's rounding (bit-exact in fp32) or round to nearest once",
+    )
     ap.add_argument("--inputs", required=True, help="`radarloc export-inputs` folder")
     ap.add_argument("--seqs", nargs="+", required=True)
     ap.add_argument("--every", type=int, default=1, help="every n-th scan (as `radarloc eval --every`)")
@@ -86,7 +91,9 @@ def main(argv: list[str] | None = None) -> dict:
         rows[name] = error_summary(t, r)
     rows["all"] = error_summary(np.concatenate(ts), np.concatenate(rs))
     for name, s in rows.items():
-        print(f"| {name} | {s['scans']} | {s['mean_m']:.2f} m, {s['mean_deg']:.2f}° | {s['median_m']:.2f} m, {s['median_deg']:.2f}° |")
+        print(
+            f"| {name} | {s['scans']} | {s['mean_m']:.2f} m, {s['mean_deg']:.2f}° | {s['median_m']:.2f} m, {s['median_deg']:.2f}° |"
+        )
     if a.json:
         Path(a.json).write_text(json.dumps(rows, indent=1))
     return rows

@@ -34,9 +34,7 @@ def load_graph(source: str | os.PathLike) -> dict:
     else:
         exe = os.environ.get("RADARLOC") or shutil.which("radarloc")
         if exe is None:
-            raise FileNotFoundError(
-                "no graph JSON given and no radarloc binary: set RADARLOC or pass a .json file"
-            )
+            raise FileNotFoundError("no graph JSON given and no radarloc binary: set RADARLOC or pass a .json file")
         out = subprocess.run(
             [exe, "inspect", "--preset", str(source), "--graph"],
             check=True,
@@ -82,7 +80,7 @@ class RadarLocNet(nn.Module):
         self.qsim: qat.QuantSim | None = None
         self.reset_parameters()
 
-    def enable_qat(self, qsim: "qat.QuantSim") -> None:
+    def enable_qat(self, qsim: qat.QuantSim) -> None:
         """Quantization-aware from now on (`qat` module): folded,
         fake-quantized weights, fake-quantized activations, BatchNorm
         statistics frozen."""
@@ -127,7 +125,7 @@ class RadarLocNet(nn.Module):
             kind = op["kind"]
             ins = op["inputs"]
 
-            def in_scale(k: int) -> float | None:
+            def in_scale(k: int, ins=ins) -> float | None:
                 # The scale of input k (a concatenated conv's two inputs
                 # share their consumer's group); None before it has a range.
                 q = qs.quant(ins[k]["buffer"]) if qs is not None else None

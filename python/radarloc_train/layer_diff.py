@@ -51,7 +51,9 @@ class LayerDiff:
     max_abs: float | None
 
 
-def qat_network(graph: str, weights: str, ranges: str, rounding: str = "tflite") -> tuple[dict, RadarLocNet, qat.QuantSim]:
+def qat_network(
+    graph: str, weights: str, ranges: str, rounding: str = "tflite"
+) -> tuple[dict, RadarLocNet, qat.QuantSim]:
     """The trained network in eval mode with its trained ranges loaded."""
     desc = load_graph(graph)
     net = RadarLocNet(desc)
@@ -109,12 +111,25 @@ def compare(desc: dict, qs: qat.QuantSim, seen: list[tuple[int, torch.Tensor]], 
             if got.size != want.size:
                 raise ValueError(f"{path.name}: {got.size} values, QAT has {want.size}")
             d = got - want
-            rows.append(LayerDiff(op["index"], op["name"], op["kind"], d.size, float(np.mean(d != 0)), int(np.abs(d).max()), float(d.mean()), None))
+            rows.append(
+                LayerDiff(
+                    op["index"],
+                    op["name"],
+                    op["kind"],
+                    d.size,
+                    float(np.mean(d != 0)),
+                    int(np.abs(d).max()),
+                    float(d.mean()),
+                    None,
+                )
+            )
         else:
             got = np.fromfile(path, dtype="<f4").astype(np.float64)
             if got.size != v.size:
                 raise ValueError(f"{path.name}: {got.size} values, QAT has {v.size}")
-            rows.append(LayerDiff(op["index"], op["name"], op["kind"], v.size, None, None, None, float(np.abs(got - v).max())))
+            rows.append(
+                LayerDiff(op["index"], op["name"], op["kind"], v.size, None, None, None, float(np.abs(got - v).max()))
+            )
     return rows
 
 
@@ -141,7 +156,9 @@ def main(argv: list[str] | None = None) -> list[LayerDiff]:
     ap.add_argument("--inputs", required=True, help="`radarloc export-inputs` folder")
     ap.add_argument("--seq", required=True, help="the sequence the dumped scan is from")
     ap.add_argument("--dump", required=True, help="`radarloc run-reference --dump` folder")
-    ap.add_argument("--rounding", choices=["tflite", "nearest"], default="tflite", help="the simulation's rounding (qat.QuantSim)")
+    ap.add_argument(
+        "--rounding", choices=["tflite", "nearest"], default="tflite", help="the simulation's rounding (qat.QuantSim)"
+    )
     ap.add_argument("--json", help="also write the rows here")
     a = ap.parse_args(argv)
     torch.set_num_threads(1)
@@ -159,7 +176,9 @@ def main(argv: list[str] | None = None) -> list[LayerDiff]:
         if r.differ is None:
             print(f"| {r.index} | {r.name} | {r.kind} | {r.values} | float | {r.max_abs:.3g} | |")
         else:
-            print(f"| {r.index} | {r.name} | {r.kind} | {r.values} | {100 * r.differ:.2f} % | {r.max_lsb} LSB | {r.mean_lsb:+.4f} |")
+            print(
+                f"| {r.index} | {r.name} | {r.kind} | {r.values} | {100 * r.differ:.2f} % | {r.max_lsb} LSB | {r.mean_lsb:+.4f} |"
+            )
     if a.json:
         Path(a.json).write_text(json.dumps([r.__dict__ for r in rows], indent=1))
     return rows

@@ -50,6 +50,7 @@ import torch
 from torch import nn
 from torch.nn import functional as F
 
+
 def f32(x: float) -> float:
     """`x` rounded to f32 (the blob stores scales as f32)."""
     return float(np.float32(x))
@@ -132,7 +133,14 @@ class QuantSim(nn.Module):
     """Activation ranges per quantization group (buffers: saved with the
     checkpoint) and the fake quantizers the network calls."""
 
-    def __init__(self, desc: dict, percentile: float = 99.9, momentum: float = 0.01, observe_every: int = 4, rounding: str = "tflite"):
+    def __init__(
+        self,
+        desc: dict,
+        percentile: float = 99.9,
+        momentum: float = 0.01,
+        observe_every: int = 4,
+        rounding: str = "tflite",
+    ):
         super().__init__()
         if rounding not in ("tflite", "nearest"):
             raise ValueError(f"rounding {rounding!r}: tflite or nearest")
@@ -183,7 +191,9 @@ class QuantSim(nn.Module):
             return quant_params(float(self.lo[g]), float(self.hi[g]))
         return None
 
-    def activation(self, buffer: int, y: torch.Tensor, acc_scale: torch.Tensor | float | None = None, count: int | None = None) -> torch.Tensor:
+    def activation(
+        self, buffer: int, y: torch.Tensor, acc_scale: torch.Tensor | float | None = None, count: int | None = None
+    ) -> torch.Tensor:
         """`y` as int8 in `buffer`'s group would hold it (identity for
         float outputs, and before the group has a range). With TFLite
         rounding, `acc_scale` (broadcastable to `y`) is the real value of
@@ -248,7 +258,9 @@ class QuantSim(nn.Module):
         if doc.get("format") != "radarloc-trained-ranges" or doc.get("version") != 1:
             raise ValueError("not a trained-ranges file (format/version)")
         if doc.get("preset") != desc["name"] or doc.get("fingerprint") != desc["fingerprint"]:
-            raise ValueError(f"ranges of {doc.get('preset')} ({doc.get('fingerprint')}), the graph is {desc['name']} ({desc['fingerprint']})")
+            raise ValueError(
+                f"ranges of {doc.get('preset')} ({doc.get('fingerprint')}), the graph is {desc['name']} ({desc['fingerprint']})"
+            )
         given = {int(g["group"]): (float(g["lo"]), float(g["hi"])) for g in doc["groups"]}
         if sorted(given) != self.calibrated or len(given) != len(doc["groups"]):
             missing = sorted(set(self.calibrated) - set(given))
@@ -314,7 +326,9 @@ def fake_quant_bias(b: torch.Tensor, acc_scale: torch.Tensor) -> torch.Tensor:
     return b + (bq - b).detach()
 
 
-def conv_forward(m: nn.Module, op: dict, x: torch.Tensor, s_in: float | None) -> tuple[torch.Tensor, torch.Tensor | None]:
+def conv_forward(
+    m: nn.Module, op: dict, x: torch.Tensor, s_in: float | None
+) -> tuple[torch.Tensor, torch.Tensor | None]:
     """A conv op with folded, fake-quantized weights and (the input's scale
     `s_in` known) bias (input not repeated: the broadcast is in the
     weights), and its accumulator's unit s_in·s_w `[1, C, 1, 1]`."""

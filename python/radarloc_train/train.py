@@ -134,7 +134,9 @@ class Batches:
     def next(self):
         cfg = self.cfg
         picks = self.rng.integers(0, len(self.starts), cfg.samples_per_batch)
-        idx = [(self.starts[k][0], self.starts[k][1] + j * cfg.skip) for k in picks for j in range(cfg.scans_per_sample)]
+        idx = [
+            (self.starts[k][0], self.starts[k][1] + j * cfg.skip) for k in picks for j in range(cfg.scans_per_sample)
+        ]
         img = np.stack([self.seqs[s].images[i] for s, i in idx])
         p = np.stack([(self.seqs[s].position[i] - self.mean) / self.std for s, i in idx])
         q = np.stack([self.seqs[s].log_q[i] for s, i in idx])
@@ -398,7 +400,9 @@ def parse(argv: list[str] | None = None) -> tuple[TrainConfig, bool]:
     a.add_argument("--schedule", choices=["cosine", "step"], default=d.schedule)
     a.add_argument("--geometric", action="store_true", help="L_total = L_gp + L_rp (default: L_gp only)")
     a.add_argument("--no-hemisphere", action="store_true", help="plain L1 on log q (no q/−q choice)")
-    a.add_argument("--fp32", action="store_true", help="no bf16 autocast (with --qat: the int8 simulation is then bit-exact)")
+    a.add_argument(
+        "--fp32", action="store_true", help="no bf16 autocast (with --qat: the int8 simulation is then bit-exact)"
+    )
     a.add_argument(
         "--qat-rounding",
         choices=["tflite", "nearest"],

@@ -34,13 +34,11 @@ from safetensors.torch import load_file
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "python"))
 
-from radarloc_train.graph import RadarLocNet, load_graph  # noqa: E402
-from radarloc_train import qat  # noqa: E402
+from radarloc_train import evaluate, layer_diff, qat  # noqa: E402
 from radarloc_train.average import average  # noqa: E402
-from radarloc_train import evaluate  # noqa: E402
-from radarloc_train import layer_diff  # noqa: E402
-from radarloc_train.train import Batches, TrainConfig, calibrate_ranges, export_weights, run  # noqa: E402
 from radarloc_train.data import load_sequence, normalization  # noqa: E402
+from radarloc_train.graph import RadarLocNet, load_graph  # noqa: E402
+from radarloc_train.train import Batches, TrainConfig, calibrate_ranges, export_weights, run  # noqa: E402
 
 RADARLOC = os.environ.get("RADARLOC", str(ROOT / "target" / "release" / "radarloc"))
 SEQS = ["2019-01-10-13-30-44", "2019-01-11-13-46-45"]
@@ -61,7 +59,15 @@ class Fixture:
             cls.dir = Path(tempfile.mkdtemp(prefix="radarloc-py-"))
             for preset in ("MICRO", "MICRO-UNET", "MICRO-NOATT", "MICRO-RESNET"):
                 (cls.dir / f"{preset}.json").write_text(radarloc("inspect", "--preset", preset, "--graph"))
-            radarloc("export-inputs", "--data", str(ROOT / "fixtures" / "sim"), "--seqs", *SEQS, "--out", str(cls.dir / "inputs"))
+            radarloc(
+                "export-inputs",
+                "--data",
+                str(ROOT / "fixtures" / "sim"),
+                "--seqs",
+                *SEQS,
+                "--out",
+                str(cls.dir / "inputs"),
+            )
         return cls.dir
 
 
@@ -93,7 +99,15 @@ class ForwardConformance(unittest.TestCase):
                 w = d / f"{preset}.safetensors"
                 export_weights(net, np.zeros(3, np.float32), np.ones(3, np.float32), w, preset)
                 out = d / f"{preset}-ref.safetensors"
-                radarloc("forward-float", "--weights", str(w), "--inputs", str(d / "inputs" / f"{SEQS[0]}.safetensors"), "--out", str(out))
+                radarloc(
+                    "forward-float",
+                    "--weights",
+                    str(w),
+                    "--inputs",
+                    str(d / "inputs" / f"{SEQS[0]}.safetensors"),
+                    "--out",
+                    str(out),
+                )
                 ref = load_file(str(out))
                 with torch.no_grad():
                     p, q = net(x)
@@ -129,7 +143,11 @@ class ForwardConformance(unittest.TestCase):
         codes. A scan of another sequence is refused."""
         d = Fixture.get()
         models = ROOT / "fixtures" / "models"
-        args = dict(graph=str(d / "MICRO.json"), weights=str(models / "micro.safetensors"), ranges=str(models / "micro.ranges.json"))
+        args = dict(
+            graph=str(d / "MICRO.json"),
+            weights=str(models / "micro.safetensors"),
+            ranges=str(models / "micro.ranges.json"),
+        )
         desc, net, qs = layer_diff.qat_network(**args)
         _, net_nearest, qs_nearest = layer_diff.qat_network(**args, rounding="nearest")
         seq = load_sequence(d / "inputs", SEQS[1])
@@ -138,7 +156,9 @@ class ForwardConformance(unittest.TestCase):
             for k in range(len(seq)):
                 dump = Path(t) / f"dump-{k}"
                 scan = ROOT / "fixtures" / "sim" / SEQS[1] / "radar" / f"{seq.timestamps[k]}.png"
-                radarloc("run-reference", "--model", str(models / "micro.rlm"), "--scan", str(scan), "--dump", str(dump))
+                radarloc(
+                    "run-reference", "--model", str(models / "micro.rlm"), "--scan", str(scan), "--dump", str(dump)
+                )
                 self.assertEqual(layer_diff.find_scan(seq.images, dump), k)
                 rows = layer_diff.compare(desc, qs, layer_diff.qat_layers(net, qs, seq.images[k]), dump)
                 self.assertEqual(len(rows), len(desc["ops"]))
@@ -148,7 +168,9 @@ class ForwardConformance(unittest.TestCase):
                 heads = [r for r in rows if r.differ is None]
                 self.assertEqual(len(heads), 2)
                 self.assertTrue(all(r.max_abs < 1e-4 for r in heads), heads)
-                nearest = layer_diff.compare(desc, qs_nearest, layer_diff.qat_layers(net_nearest, qs_nearest, seq.images[k]), dump)
+                nearest = layer_diff.compare(
+                    desc, qs_nearest, layer_diff.qat_layers(net_nearest, qs_nearest, seq.images[k]), dump
+                )
                 self.assertGreater(sum(r.differ > 0 for r in nearest if r.differ is not None), 0)
             with self.assertRaises(ValueError):
                 layer_diff.find_scan(load_sequence(d / "inputs", SEQS[0]).images, dump)
@@ -187,7 +209,15 @@ class Training(unittest.TestCase):
             self.assertTrue(all(np.isfinite(h["loss"]) for h in state.history))
             self.assertIn("val", state.history[-1])
             blob = Path(t) / "m.rlm"
-            radarloc("pack", "--weights", str(out / "weights.safetensors"), "--calibrate", str(ROOT / "fixtures" / "sim" / SEQS[0]), "--out", str(blob))
+            radarloc(
+                "pack",
+                "--weights",
+                str(out / "weights.safetensors"),
+                "--calibrate",
+                str(ROOT / "fixtures" / "sim" / SEQS[0]),
+                "--out",
+                str(blob),
+            )
             self.assertGreater(blob.stat().st_size, 100_000)
 
     def test_resume_continues_bit_for_bit(self):
@@ -208,7 +238,15 @@ class Training(unittest.TestCase):
                 self.assertFalse(all(torch.equal(first[k], a[k]) for k in a))
                 if use_qat:
                     blob = Path(t) / "m.rlm"
-                    radarloc("pack", "--weights", str(whole / "weights.safetensors"), "--calibrate", str(ROOT / "fixtures" / "sim" / SEQS[0]), "--out", str(blob))
+                    radarloc(
+                        "pack",
+                        "--weights",
+                        str(whole / "weights.safetensors"),
+                        "--calibrate",
+                        str(ROOT / "fixtures" / "sim" / SEQS[0]),
+                        "--out",
+                        str(blob),
+                    )
                     self.assertGreater(blob.stat().st_size, 100_000)
                     # The trained ranges beside every export, resumed alike,
                     # and `pack --ranges` quantizes with them.
@@ -219,13 +257,29 @@ class Training(unittest.TestCase):
                     self.assertGreater(len(doc["groups"]), 20)
                     self.assertTrue(all(g["lo"] <= 0.0 <= g["hi"] or g["lo"] <= g["hi"] for g in doc["groups"]))
                     trained = Path(t) / "trained.rlm"
-                    radarloc("pack", "--weights", str(whole / "weights.safetensors"), "--ranges", str(ranges), "--out", str(trained))
+                    radarloc(
+                        "pack",
+                        "--weights",
+                        str(whole / "weights.safetensors"),
+                        "--ranges",
+                        str(ranges),
+                        "--out",
+                        str(trained),
+                    )
                     self.assertEqual(trained.stat().st_size, blob.stat().st_size)
                     self.assertNotEqual(trained.read_bytes(), blob.read_bytes())
                     # The trained network evaluated from its exports (weights
                     # and ranges) is the one the trainer validated.
-                    args = ["--graph", str(Fixture.get() / "MICRO.json"), "--weights", str(whole / "weights.safetensors"),
-                            "--inputs", str(Fixture.get() / "inputs"), "--seqs", SEQS[1]]
+                    args = [
+                        "--graph",
+                        str(Fixture.get() / "MICRO.json"),
+                        "--weights",
+                        str(whole / "weights.safetensors"),
+                        "--inputs",
+                        str(Fixture.get() / "inputs"),
+                        "--seqs",
+                        SEQS[1],
+                    ]
                     for flag, key in ((["--ranges", str(ranges)], "val"), ([], "val_float")):
                         got = evaluate.main(args + flag)["all"]
                         want = json.loads((whole / "history.json").read_text())[-1][key]
@@ -234,7 +288,16 @@ class Training(unittest.TestCase):
                     # Ranges started from that file and held (momentum 0)
                     # come out unchanged, while the weights train on.
                     held = Path(t) / "held"
-                    run(small_config(held, epochs=1, qat=True, qat_momentum=0.0, init=str(whole / "weights.safetensors"), init_ranges=str(ranges)))
+                    run(
+                        small_config(
+                            held,
+                            epochs=1,
+                            qat=True,
+                            qat_momentum=0.0,
+                            init=str(whole / "weights.safetensors"),
+                            init_ranges=str(ranges),
+                        )
+                    )
                     self.assertEqual(json.loads((held / "weights.ranges.json").read_text())["groups"], doc["groups"])
                     w0, w1 = load_file(str(whole / "weights.safetensors")), load_file(str(held / "weights.safetensors"))
                     self.assertFalse(all(torch.equal(w0[k], w1[k]) for k in w0))
@@ -242,12 +305,27 @@ class Training(unittest.TestCase):
                     doc["groups"].pop()
                     bad = Path(t) / "bad.ranges.json"
                     bad.write_text(json.dumps(doc))
-                    r = subprocess.run([RADARLOC, "pack", "--weights", str(whole / "weights.safetensors"), "--ranges", str(bad), "--out", str(Path(t) / "bad.rlm")], capture_output=True, text=True)
+                    r = subprocess.run(
+                        [
+                            RADARLOC,
+                            "pack",
+                            "--weights",
+                            str(whole / "weights.safetensors"),
+                            "--ranges",
+                            str(bad),
+                            "--out",
+                            str(Path(t) / "bad.rlm"),
+                        ],
+                        capture_output=True,
+                        text=True,
+                    )
                     self.assertNotEqual(r.returncode, 0)
                     self.assertIn("no range for quantization group", r.stderr)
                     self.assertFalse((Path(t) / "bad.rlm").exists())
                     with self.assertRaises(ValueError):
-                        qat.QuantSim(load_graph(Fixture.get() / "MICRO.json")).load_ranges(load_graph(Fixture.get() / "MICRO.json"), doc)
+                        qat.QuantSim(load_graph(Fixture.get() / "MICRO.json")).load_ranges(
+                            load_graph(Fixture.get() / "MICRO.json"), doc
+                        )
 
 
 class QuantizationAware(unittest.TestCase):
@@ -325,12 +403,39 @@ class DataParallel(unittest.TestCase):
             out = Path(t) / "ddp"
             env = dict(os.environ, OMP_NUM_THREADS="1", PYTHONPATH=str(ROOT / "python"))
             cmd = [
-                sys.executable, "-m", "torch.distributed.run", "--standalone", "--nproc-per-node", "2",
-                "-m", "radarloc_train.train",
-                "--graph", str(d / "MICRO.json"), "--inputs", str(d / "inputs"),
-                "--train", *SEQS, "--val", SEQS[1], "--out", str(out),
-                "--epochs", "2", "--steps-per-epoch", "3", "--samples-per-batch", "2",
-                "--scans-per-sample", "2", "--skip", "1", "--warmup-steps", "2", "--fp32", "--threads", "1",
+                sys.executable,
+                "-m",
+                "torch.distributed.run",
+                "--standalone",
+                "--nproc-per-node",
+                "2",
+                "-m",
+                "radarloc_train.train",
+                "--graph",
+                str(d / "MICRO.json"),
+                "--inputs",
+                str(d / "inputs"),
+                "--train",
+                *SEQS,
+                "--val",
+                SEQS[1],
+                "--out",
+                str(out),
+                "--epochs",
+                "2",
+                "--steps-per-epoch",
+                "3",
+                "--samples-per-batch",
+                "2",
+                "--scans-per-sample",
+                "2",
+                "--skip",
+                "1",
+                "--warmup-steps",
+                "2",
+                "--fp32",
+                "--threads",
+                "1",
             ]
             r = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=600)
             self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
@@ -354,7 +459,11 @@ class WeightAveraging(unittest.TestCase):
             np.testing.assert_array_equal(tensors["w"], np.array([2.0, 4.0], np.float32))
             np.testing.assert_array_equal(tensors["v"], np.array([2.0], np.float32))
             self.assertEqual(tensors["w"].dtype, np.float32)
-            save_file({"w": np.array([1.0, 2.0], np.float32), "v": np.array([4.0], np.float32)}, c, metadata={"config": "MICRO-UNET"})
+            save_file(
+                {"w": np.array([1.0, 2.0], np.float32), "v": np.array([4.0], np.float32)},
+                c,
+                metadata={"config": "MICRO-UNET"},
+            )
             with self.assertRaises(ValueError):
                 average([a, c])
             save_file({"w": np.array([1.0, 2.0, 3.0], np.float32), "v": np.array([4.0], np.float32)}, c, metadata=meta)
