@@ -27,6 +27,23 @@ pub struct SequenceData {
     pub timestamps: Vec<i64>,
 }
 
+impl SequenceData {
+    /// Every `k`-th scan (the first, the (k+1)-th, ...), images, targets and
+    /// timestamps together.
+    pub fn every(self, k: usize) -> Self {
+        let k = k.max(1);
+        fn pick<T>(v: Vec<T>, k: usize) -> Vec<T> {
+            v.into_iter().step_by(k).collect()
+        }
+        Self {
+            name: self.name,
+            images: pick(self.images, k),
+            targets: pick(self.targets, k),
+            timestamps: pick(self.timestamps, k),
+        }
+    }
+}
+
 fn err(dir: &Path, m: impl std::fmt::Display) -> ModelError {
     ModelError::Config {
         name: dir.display().to_string(),
@@ -276,6 +293,32 @@ pub fn read_exported(path: &Path) -> Result<SequenceData, ModelError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn every_keeps_images_targets_and_timestamps_together() {
+        let n = 11;
+        let data = SequenceData {
+            name: "s".into(),
+            images: (0..n).map(|i| vec![i as u8; 4]).collect(),
+            targets: (0..n)
+                .map(|i| Target {
+                    p: [i as f64, 0.0, 0.0],
+                    log_q: [0.0; 3],
+                })
+                .collect(),
+            timestamps: (0..n as i64).collect(),
+        };
+        let e = data.every(5);
+        assert_eq!(e.timestamps, [0, 5, 10]);
+        assert_eq!(
+            e.images.iter().map(|v| v[0]).collect::<Vec<_>>(),
+            [0, 5, 10]
+        );
+        assert_eq!(
+            e.targets.iter().map(|t| t.p[0]).collect::<Vec<_>>(),
+            [0.0, 5.0, 10.0]
+        );
+    }
 
     #[test]
     fn read_exported_gives_back_what_export_wrote() {

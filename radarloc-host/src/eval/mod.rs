@@ -260,8 +260,9 @@ pub fn table(rows: &[Row]) -> String {
     };
     let with_nn = rows.iter().any(|r| r.nn.is_some());
     let with_flash = rows.iter().any(|r| r.nn_flash.is_some());
-    let mut t =
-        String::from("| sequence | scans | f32 weights mean | f32 weights median | int8 mean | int8 median |");
+    let mut t = String::from(
+        "| sequence | scans | f32 weights mean | f32 weights median | int8 mean | int8 median |",
+    );
     if with_nn {
         t.push_str(" NN baseline mean | NN baseline median |");
     }

@@ -296,24 +296,9 @@ impl Eval {
         let nn = (!db.is_empty()).then(|| NearestNeighbour::new(&db));
         let flash = match (&self.flash_matched_val, &blob) {
             (Some(v), Some(b)) => {
-                let mut val = read_inputs(v)?;
                 // The choice is made on every 5th validation scan, as
                 // ship-micro.sh's other choices.
-                let keep = |i: &usize| i.is_multiple_of(5);
-                val.images = val
-                    .images
-                    .into_iter()
-                    .enumerate()
-                    .filter(|(i, _)| keep(i))
-                    .map(|x| x.1)
-                    .collect();
-                val.targets = val
-                    .targets
-                    .into_iter()
-                    .enumerate()
-                    .filter(|(i, _)| keep(i))
-                    .map(|x| x.1)
-                    .collect();
+                let val = read_inputs(v)?.every(5);
                 let (db, choice, tried) = flash_matched(&db, &val, b.len() as u64)
                     .ok_or("no flash-matched database fits the blob")?;
                 for c in &tried {
