@@ -33,6 +33,18 @@ data=$work/data
 inputs=$work/inputs
 runs=$work/runs
 mkdir -p "$work" "$runs"
+# A run carried over from another machine (`bash scripts/ship-v2-save.sh`
+# copies each run's resumable state into runs/v2-ship/, which is committed):
+# restored where this machine has none. The data is not carried: it is
+# simulated again, bit for bit the same.
+for saved in runs/v2-ship/*/; do
+  [ -f "$saved/checkpoint.pt" ] || continue
+  run=$(basename "$saved")
+  if [ ! -f "$runs/$run/checkpoint.pt" ]; then
+    mkdir -p "$runs/$run" && cp -a "$saved/." "$runs/$run/"
+    echo "restored $run from runs/v2-ship"
+  fi
+done
 
 cargo build --release -p radarloc-host --bin radarloc
 R=target/release/radarloc
