@@ -1,12 +1,19 @@
 #!/usr/bin/env bash
-# Lists every call into the panic machinery left in the optimized MICRO
-# firmware (tests/firmware/examples/no_panic.rs), each with its inlined
-# source chain. Empty output (and a linking no_panic build) means none.
+# Lists every call into the panic machinery left in an optimized firmware,
+# each with its inlined source chain. Empty output (and a linking no_panic
+# build) means none.
+#
+#   bash scripts/find-panics.sh           # builds examples/no_panic (MICRO, unsigned boot)
+#   bash scripts/find-panics.sh ELF       # an ELF built with `find-panics` (e.g. the signed boot)
 set -euo pipefail
 cd "$(dirname "$0")/../tests/firmware"
-source ../../scripts/lib/firmware-build.sh
-fw_build --release --example no_panic --features find-panics -q
-elf=target/thumbv7em-none-eabihf/release/examples/no_panic
+if [ $# -ge 1 ]; then
+  elf=$1
+else
+  source ../../scripts/lib/firmware-build.sh
+  fw_build --release --example no_panic --features find-panics -q
+  elf=target/thumbv7em-none-eabihf/release/examples/no_panic
+fi
 bin="$(rustc --print sysroot)/lib/rustlib/x86_64-unknown-linux-gnu/bin"
 "$bin/llvm-objdump" -d --demangle "$elf" |
   awk '/^[0-9a-f]+ <.*>:$/ { fn = $0; next }

@@ -111,7 +111,7 @@ sp=target/signed-elf/no_panic
   echo "| signed MICRO blob, once per boot or update | instructions (M4F, an386) | ms at 168 MHz |"
   echo "| --- | ---: | ---: |"
   echo "| SHA-256 of the $(v bytes) bytes before the trailer (RustCrypto \`sha2\`) | $(v sha256) | $(ms "$(v sha256)" 168) |"
-  echo "| Ed25519 check of the trailer (\`ed25519-compact\`, \`opt_size\`) | $(v ed25519) | $(ms "$(v ed25519)" 168) |"
+  echo "| Ed25519 check of the trailer (\`ed25519-dalek\`, strict) | $(v ed25519) | $(ms "$(v ed25519)" 168) |"
   echo "| validation as for an unsigned blob (\`Model::micro\`) | $(v micro) | $(ms "$(v micro)" 168) |"
   echo "| **\`Model::micro_verified\`, all of it** | **$(v micro_verified)** | **$(ms "$(v micro_verified)" 168)** |"
   echo

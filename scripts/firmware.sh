@@ -139,13 +139,21 @@ rm -rf "$signed" && mkdir -p "$signed"
 ../../target/release/radarloc sign --key "$signed/test.key.pem" --version 1 ../../fixtures/models/micro.rlm \
   --out "$signed/micro-signed.rlm" >/dev/null
 # examples/verify times it; no_panic with `signed` verifies at boot and is
-# sized against the plain one (with find-panics: the Ed25519 arithmetic
-# keeps bounds checks, so it cannot take the no-panic handler). Built in
-# the default target folder (only this crate is rebuilt), the ELFs kept in
-# target/signed-elf, and the plain no_panic rebuilt for the size table.
+# sized against the plain one. It is built with find-panics: one bounds
+# check in the Ed25519 arithmetic stays (curve25519-dalek's NAF table
+# lookup, whose index is below 8 by the NAF's width but not as far as the
+# optimizer can tell), so the build lists every panic call and fails on
+# any other. Built in the default target folder (only this crate is
+# rebuilt), the ELFs kept in target/signed-elf, and the plain no_panic
+# rebuilt for the size table.
 RADARLOC_FW_SIGNED_BLOB="$signed/micro-signed.rlm" RADARLOC_FW_PUBKEY="$signed/test.pub.bin" \
   fw_build --release --example verify --example no_panic --features signed,find-panics
 mkdir -p target/signed-elf && cp "$elf/verify" "$elf/no_panic" target/signed-elf/
+bash ../../scripts/find-panics.sh target/signed-elf/no_panic > target/signed-panics.txt
+awk '/^== call/ { if (n++ && blk !~ /NafLookupTable5/) bad++; blk = ""; next } { blk = blk $0 }
+     END { if (n && blk !~ /NafLookupTable5/) bad++
+           printf "signed boot: %d panic call(s), %d outside the audited NAF lookup\n", n, bad; exit bad > 0 }' \
+  target/signed-panics.txt || { cat target/signed-panics.txt; exit 1; }
 fw_build --release --example no_panic
 run_on cortex-m4 mps2-an386 target/signed-elf/verify | tee target/verify-mps2-an386.log
 grep -q '^PASS$' target/verify-mps2-an386.log

@@ -5,6 +5,9 @@
 #   SECONDS_PER_TARGET=1800 bash scripts/fuzz.sh campaign
 #                                        # the long campaign: keeps fuzz/corpus, writes
 #                                        # docs/fuzz/libfuzzer-campaign.tsv
+#   bash scripts/fuzz.sh stable [TARGET...]
+#                                        # the long stable-Rust campaign (no nightly):
+#                                        # docs/fuzz/stable-TARGET.log, about 75 min for all
 #
 # The stable-Rust campaign of the same targets runs in `cargo test`
 # (radarloc-fuzz/tests/bounded_campaign.rs) and as `radarloc-fuzz run`.
@@ -14,6 +17,23 @@ cd "$(dirname "$0")/.."
 mode=${1:-ci}
 per=${SECONDS_PER_TARGET:-10}
 targets=(blob blob_resigned signed rows capi filter oxford_csv radar_png)
+
+# The stable campaign's inputs per target: what one machine gets through
+# in minutes, the cheap text target 10^8 (docs/results/robustness.md
+# renders the logs, scripts/results.sh).
+declare -A stable_iterations=([blob]=300000 [blob_resigned]=100000 [signed]=1000000 [rows]=500000
+  [capi]=100000 [filter]=1000000 [oxford_csv]=100000000 [radar_png]=300000)
+if [ "$mode" = stable ]; then
+  shift
+  cargo build --release -p radarloc-fuzz --bin radarloc-fuzz
+  mkdir -p docs/fuzz
+  for t in "${@:-${targets[@]}}"; do
+    n=${stable_iterations[$t]:?no stable iteration count for $t}
+    target/release/radarloc-fuzz run "$t" --iterations "$n" --seed 11 > "docs/fuzz/stable-$t.log"
+    head -1 "docs/fuzz/stable-$t.log"
+  done
+  exit 0
+fi
 
 if ! rustup toolchain list | grep -q '^nightly'; then
   echo "SKIPPED libFuzzer: no nightly toolchain (cargo-fuzz needs one); the stable campaign ran in cargo test"

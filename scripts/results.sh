@@ -123,3 +123,80 @@ first_table docs/ablation/table.md | block docs/results/training.md ablation-bur
 awk -F'\t' 'NR == 1 { print "| target | seconds | executions | cov (edges) | ft (features) | corpus |"; print "| --- | ---: | ---: | ---: | ---: | ---: |"; next }
   { printf "| `%s` | %s | %s | %s | %s | %s |\n", $1, $2, $3, $4, $5, $6 }' docs/fuzz/libfuzzer-campaign.tsv |
   block docs/results/robustness.md libfuzzer
+# The long stable campaign (`bash scripts/fuzz.sh stable` writes the logs):
+# per target its executions, time, outcomes and the count of its deepest
+# outcome, the one that proves the target got past validation.
+python3 - docs/fuzz/stable-*.log <<'PY' | block docs/results/robustness.md stable
+import re, sys
+
+deepest = {"blob": "accepted", "blob_resigned": "accepted", "signed": "accepted",
+           "rows": "clean turn identical", "capi": "pose ready", "filter": "Tracking",
+           "oxford_csv": "accepted", "radar_png": "accepted"}
+order = list(deepest)
+rows, total, crashes = {}, 0, 0
+for path in sys.argv[1:]:
+    lines = open(path).read().splitlines()
+    m = re.match(r"(\w+): (\d+) executions in ([\d.]+) s \((\d+)/s\), (\d+) outcomes, (\d+) crashes", lines[0])
+    name, n, s, rate, outcomes, crash = m.groups()
+    counts = {l.split(None, 1)[1]: int(l.split(None, 1)[0]) for l in lines[1:] if l.strip()}
+    key = deepest[name]
+    rows[name] = f"| `{name}` | {int(n):,} | {s} | {int(rate):,} | {outcomes} | {counts.get(key, 0):,} {key} |".replace(",", " ")
+    total += int(n); crashes += int(crash)
+print("| target | executions | s | per s | distinct outcomes | deepest outcome |")
+print("| --- | ---: | ---: | ---: | ---: | --- |")
+for name in sorted(rows, key=order.index):
+    print(rows[name])
+print(f"| **all** | **{total:,}** | | | | **{crashes} crashes** |".replace(",", " "))
+PY
+# Host speed (`bash scripts/bench-host.sh` writes the TSV from criterion).
+host_speed() { # $1: inference | frontend
+  python3 - docs/results/host-bench.tsv "$1" <<'PY'
+import sys
+
+path, page = sys.argv[1:]
+lines = open(path).read().splitlines()
+machine = lines[0].lstrip("# ")
+bench = {}
+for line in lines[2:]:
+    name, mean, low, high, elements = line.split("\t")
+    bench[name] = (float(mean), float(low), float(high), int(elements) if elements else 0)
+
+
+def t(ns):
+    for unit, scale in (("s", 1e9), ("ms", 1e6), ("µs", 1e3)):
+        if ns >= scale:
+            return f"{ns / scale:.3g} {unit}"
+    return f"{ns:.3g} ns"
+
+
+print(f"Measured on: {machine}.\n")
+if page == "inference":
+    rows = [("micro_inference/core_int8", "core int8 interpreter, one thread"),
+            ("micro_inference/burn_f32_two_threads", "burn 0.22.1 f32 forward (`flex`, both cores)"),
+            ("micro_inference/integer_reference", "host integer reference (plain loops)"),
+            ("micro_inference/float_reference", "host f32 reference")]
+    core = bench["micro_inference/core_int8"][0]
+    print("| MICRO, one image | mean (95 % interval) | MACs/s | relative to the core |")
+    print("| --- | --- | ---: | --- |")
+    for key, label in rows:
+        mean, low, high, macs = bench[key]
+        rel = "1" if key.endswith("core_int8") else (
+            f"{core / mean:.2f}× faster" if mean < core else f"{mean / core:.1f}× slower")
+        print(f"| {label} | {t(mean)} ({t(low)}–{t(high)}) | {macs / mean:.2f} G | {rel} |")
+    mean, low, high, _ = bench["micro_scan/front_end_and_inference"]
+    print(f"| core, front end + inference per polar scan (`run_scan`) | {t(mean)} ({t(low)}–{t(high)}) | | |")
+else:
+    print("| grid | core, whole scan | core, streaming | SDK-arithmetic reference |")
+    print("| --- | --- | --- | --- |")
+    for grid, label in (("256px_0.5m", "256 px × 0.5 m"), ("224px_0.5m", "224 px × 0.5 m")):
+        cells = []
+        for fn in ("core/whole", "core/streaming", "reference/f64"):
+            mean, _, _, px = bench[f"polar_to_cartesian/{grid}/{fn}"]
+            cells.append(f"{t(mean)} = {mean / px:.1f} ns/px")
+        ratio = bench[f"polar_to_cartesian/{grid}/reference/f64"][0] / bench[f"polar_to_cartesian/{grid}/core/whole"][0]
+        cells[2] += f" ({ratio:.1f}× the core)"
+        print(f"| {label} | " + " | ".join(cells) + " |")
+PY
+}
+host_speed inference | block docs/results/inference.md host-speed
+host_speed frontend | block docs/results/frontend.md host-speed

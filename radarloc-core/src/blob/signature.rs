@@ -30,10 +30,15 @@
 //! Ed25519 rather than ECDSA P-256: deterministic signatures (no nonce to
 //! get wrong on the signing server), small keys and signatures, a
 //! constant-time verifier without big-integer code, and MCUboot supports
-//! it. The implementation is `ed25519-compact` (no dependencies, no_std),
-//! the hash RustCrypto's `sha2`.
+//! it. The implementation is `ed25519-dalek` (no_std, no alloc, no
+//! precomputed tables: 2 KiB of stack, no 30 KiB table in flash) with
+//! its strict verification (non-canonical and small-order keys and `R`
+//! refused), the hashes RustCrypto's `sha2`. Of all the Ed25519 crates
+//! tried (`ed25519-compact`, `salty`, `ed25519-dalek`), it is the one
+//! whose verification keeps a single bounds check the optimizer cannot
+//! remove (its NAF table lookup; ARCHITECTURE.md, *No panics*).
 
-use ed25519_compact::{PublicKey, Signature};
+use ed25519_dalek::{Signature, Signer, SigningKey, VerifyingKey};
 use sha2::{Digest, Sha256};
 
 use super::format::{CRC_BYTES, MAGIC, PREFIX_BYTES, VERSION};
@@ -163,8 +168,8 @@ impl<'k> Verifier<'k> {
         let signed = trailer
             .get(..SIGNED_TRAILER_BYTES)
             .ok_or(Error::BadTrailer)?;
-        PublicKey::new(key.0)
-            .verify(signed, &Signature::new(t.signature))
+        VerifyingKey::from_bytes(&key.0)
+            .and_then(|k| k.verify_strict(signed, &Signature::from_bytes(&t.signature)))
             .map_err(|_| Error::BadSignature)?;
         if t.model_version < self.min_version {
             return Err(Error::VersionBelowMinimum {
@@ -277,14 +282,14 @@ pub fn sign(
     for (dst, src) in body.iter_mut().skip(crc_at).zip(crc.to_le_bytes()) {
         *dst = src;
     }
-    let pair = ed25519_compact::KeyPair::from_seed(ed25519_compact::Seed::new(*seed));
+    let key = SigningKey::from_bytes(seed);
     let mut t = Trailer {
         model_version,
         model_id: sha256(body),
-        key_id: key_id(&pair.pk),
+        key_id: key_id(key.verifying_key().as_bytes()),
         signature: [0; 64],
     };
-    t.signature = *pair.sk.sign(t.signed_bytes(), None);
+    t.signature = key.sign(&t.signed_bytes()).to_bytes();
     for (dst, src) in trailer.iter_mut().zip(t.to_bytes()) {
         *dst = src;
     }
@@ -293,7 +298,7 @@ pub fn sign(
 
 /// The public key of a 32-byte private seed.
 pub fn public_key(seed: &[u8; 32]) -> PinnedKey {
-    PinnedKey(*ed25519_compact::KeyPair::from_seed(ed25519_compact::Seed::new(*seed)).pk)
+    PinnedKey(SigningKey::from_bytes(seed).verifying_key().to_bytes())
 }
 
 /// A parsed signature trailer.

@@ -48,11 +48,13 @@ fn main() -> ! {
     }
     let signed = trailer.signed_bytes();
     let (ok, check) = measure(&timer, || {
-        ed25519_compact::PublicKey::new(keys[0].0)
-            .verify(
-                black_box(&signed),
-                &ed25519_compact::Signature::new(trailer.signature),
-            )
+        ed25519_dalek::VerifyingKey::from_bytes(&keys[0].0)
+            .and_then(|k| {
+                k.verify_strict(
+                    black_box(&signed),
+                    &ed25519_dalek::Signature::from_bytes(&trailer.signature),
+                )
+            })
             .is_ok()
     });
     if !ok {
