@@ -13,8 +13,9 @@
 #      cortex-m55): every layer's CRC and the pose bits must equal
 #      fixtures/golden (written by `radarloc golden`).
 #   3. examples/kernels: the assembly-only fast paths (the upsample's table
-#      builder and row loops) against TFLite's general requantization over
-#      400 parameter sets, on the M4F and the M33 with DSP.
+#      builder and row loops, the affine's loop) against TFLite's general
+#      requantization over 400 parameter sets each, on the M4F and the M33
+#      with DSP.
 #   4. examples/isr_ingest: rows from SysTick at the radar's rate while the
 #      main loop runs the network (every row taken, poses bit-identical);
 #      examples/stm32f405 on QEMU netduinoplus2 (the part's memory map,
@@ -96,10 +97,12 @@ echo "== kernels whose fast path is target-only assembly, checked on target"
 fw_build --release --example kernels
 run_on cortex-m4 mps2-an386 "$elf/kernels" | tee target/kernels-mps2-an386.log
 grep -q '^PASS upsample2x_s8' target/kernels-mps2-an386.log
+grep -q '^PASS affine_s8' target/kernels-mps2-an386.log
 CARGO_TARGET_DIR=target/m33dsp CARGO_TARGET_THUMBV8M_MAIN_NONE_EABIHF_RUSTFLAGS="-C target-cpu=cortex-m33" \
   fw_build --release --example kernels --target thumbv8m.main-none-eabihf
 run_on cortex-m33 mps2-an505 target/m33dsp/thumbv8m.main-none-eabihf/release/examples/kernels | tee target/kernels-mps2-an505-dsp.log
 grep -q '^PASS upsample2x_s8' target/kernels-mps2-an505-dsp.log
+grep -q '^PASS affine_s8' target/kernels-mps2-an505-dsp.log
 
 echo "== rows from an interrupt at the radar's rate while the network runs (mps2-an386)"
 fw_build --release --example isr_ingest

@@ -31,7 +31,7 @@ pub fn affine_s8(
         params.activation.min,
         params.activation.max,
     );
-    for (c, ((x, y), &w)) in input
+    for (c, ((x, y), &w8)) in input
         .chunks_exact(plane)
         .zip(out.chunks_exact_mut(plane))
         .zip(weights)
@@ -39,7 +39,7 @@ pub fn affine_s8(
     {
         let b = bias.get(c).ok_or(Error::OperandShape)?;
         let mq = quant.get(c).ok_or(Error::OperandShape)?;
-        let w = i32::from(w);
+        let w = i32::from(w8);
         // `b + w·(v + off)` as base `b + w·off` plus `w·v`, |w·v| ≤ 2¹⁴.
         let q = ChannelRequant::new(
             b.wrapping_add(w.wrapping_mul(params.input_offset)),
@@ -47,6 +47,13 @@ pub fn affine_s8(
             1 << 14,
         );
         if q.is_short() {
+            // With `dsp`, the assembly loop takes what it can (four at a
+            // time, the offset folded), the portable pairs the rest.
+            let done = q.requantize_scaled(&range, w8, x, y);
+            let (x, y) = (
+                x.get(done..).unwrap_or_default(),
+                y.get_mut(done..).unwrap_or_default(),
+            );
             channel::<true>(&q, w, x, y, &range);
         } else {
             channel::<false>(&q, w, x, y, &range);

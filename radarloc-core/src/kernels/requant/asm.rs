@@ -288,8 +288,122 @@ impl ChannelRequant {
     }
 }
 
+#[cfg(all(feature = "dsp", target_arch = "arm"))]
+#[allow(unsafe_code)] // one loop of word loads, DSP arithmetic and word stores
+impl ChannelRequant {
+    /// The affine kernel's plane in the short form: `y[i] =
+    /// clamp(MBQM(base + w·x[i]) + offset)` for the first
+    /// `min(x.len(), y.len())` rounded down to a multiple of 4 values,
+    /// four a turn (9.5 instructions an output on a Cortex-M4). Returns
+    /// how many it wrote: 0 unless the channel allows the folded form
+    /// ([`ChannelRequant::folded_round`]).
+    ///
+    /// Per four inputs one `LDR`, two `SXTB16`s (`x0, x2` and `x1, x3`
+    /// as halfwords), then per value `SMLATx` (`2·base + 2w·x`, the
+    /// short form's `x` with its doubling folded into the weight),
+    /// `SMMULR`, the rounding and sign terms, `ASR`, `SSAT`; the four
+    /// bytes packed and clamped lane-wise at once. The weight `2w` rides
+    /// in the shift register's top half (`ASR` reads only its low byte),
+    /// so the loop fits in twelve registers.
+    #[inline(always)]
+    pub(in crate::kernels) fn requantize_scaled(
+        &self,
+        range: &OutputRange,
+        w: i8,
+        x: &[i8],
+        y: &mut [i8],
+    ) -> usize {
+        let n = x.len().min(y.len()) / 4 * 4;
+        let Some(round) = self.folded_round(range.offset) else {
+            return 0;
+        };
+        if n == 0 {
+            return 0;
+        }
+        let weight_right = (u32::from((2 * i16::from(w)) as u16) << 16) | u32::from(self.right);
+        let spread = |two: u32| two | two << 16;
+        // SAFETY: reads `n` bytes of `x` and writes `n` bytes of `y`
+        // (`n ≤ min(x.len(), y.len())`, a multiple of 4, ≥ 4: the loop
+        // tests at its end), a word at a time; LDR and STR may be
+        // unaligned on Armv7E-M / Armv8-M Mainline. The two limit words
+        // are kept in 8 bytes of stack the block allocates and frees (no
+        // calls in between). Flags are clobbered (SSUB8 sets GE).
+        unsafe {
+            core::arch::asm!(
+                "sub sp, sp, #8",
+                "strd {e}, {o}, [sp]",
+                "2:",
+                "ldr {b}, [{src}], #4",
+                "sxtb16 {e}, {b}",
+                "sxtb16 {o}, {b}, ror #8",
+                "smlatb {a}, {wr}, {e}, {base}",
+                "smmulr {h}, {a}, {mult}",
+                "add {a}, {h}, {rnd}",
+                "add {a}, {a}, {h}, asr #31",
+                "asr {a}, {a}, {wr}",
+                "ssat {a}, #8, {a}",
+                "smlatb {b}, {wr}, {o}, {base}",
+                "smmulr {h}, {b}, {mult}",
+                "add {b}, {h}, {rnd}",
+                "add {b}, {b}, {h}, asr #31",
+                "asr {b}, {b}, {wr}",
+                "ssat {b}, #8, {b}",
+                "bfi {a}, {b}, #8, #8",
+                "smlatt {b}, {wr}, {e}, {base}",
+                "smmulr {h}, {b}, {mult}",
+                "add {b}, {h}, {rnd}",
+                "add {b}, {b}, {h}, asr #31",
+                "asr {b}, {b}, {wr}",
+                "ssat {b}, #8, {b}",
+                "bfi {a}, {b}, #16, #8",
+                "smlatt {b}, {wr}, {o}, {base}",
+                "smmulr {h}, {b}, {mult}",
+                "add {b}, {h}, {rnd}",
+                "add {b}, {b}, {h}, asr #31",
+                "asr {b}, {b}, {wr}",
+                "ssat {b}, #8, {b}",
+                "bfi {a}, {b}, #24, #8",
+                "ldrd {h}, {b}, [sp]",
+                "ssub8 {e}, {a}, {h}",
+                "sel {a}, {a}, {h}",
+                "ssub8 {e}, {a}, {b}",
+                "sel {a}, {b}, {a}",
+                "str {a}, [{dst}], #4",
+                "cmp {dst}, {end}",
+                "bne 2b",
+                "add sp, sp, #8",
+                src = inout(reg) x.as_ptr() => _,
+                dst = inout(reg) y.as_mut_ptr() => _,
+                end = in(reg) y.as_mut_ptr().wrapping_add(n),
+                base = in(reg) self.base.wrapping_shl(1),
+                mult = in(reg) self.multiplier,
+                rnd = in(reg) round,
+                wr = in(reg) weight_right,
+                e = inout(reg) spread(range.min2) => _,
+                o = inout(reg) spread(range.max2) => _,
+                a = out(reg) _,
+                b = out(reg) _,
+                h = out(reg) _,
+            );
+        }
+        n
+    }
+}
+
 #[cfg(not(all(feature = "dsp", target_arch = "arm")))]
 impl ChannelRequant {
+    /// No assembly without the `dsp` feature: 0, nothing written.
+    #[inline(always)]
+    pub(in crate::kernels) fn requantize_scaled(
+        &self,
+        _: &OutputRange,
+        _: i8,
+        _: &[i8],
+        _: &mut [i8],
+    ) -> usize {
+        0
+    }
+
     /// No assembly without the `dsp` feature: `false`, nothing written.
     #[inline(always)]
     pub(in crate::kernels) fn requantize_row(
