@@ -1,7 +1,8 @@
 //! The host model pipeline end to end on the fixture scans: seeded weights
 //! → calibration through the front end → blob → integer reference, for
-//! MICRO and PAPER; the int8-vs-float output difference is reported
-//! (README "int8 vs float, seeded weights").
+//! MICRO and PAPER; the int8-vs-float output difference is the table of
+//! docs/results/inference.md ("int8 vs float, seeded weights"), which the
+//! test checks (`RADARLOC_WRITE_RESULTS=1` writes it instead).
 
 use radarloc_core::blob::format::{MAGIC, VERSION};
 use radarloc_core::blob::Blob;
@@ -16,9 +17,9 @@ use radarloc_host::tools::ptq::{calibrate, quantize};
 use radarloc_host::weights::Weights;
 use radarloc_tests::fixture_scans;
 
-/// Largest |int8 − float| of the raw outputs over the fixture scans, and
-/// the largest |float| output (for scale).
-fn int8_vs_float(cfg: ModelConfig, scans: usize) -> (f32, f32) {
+/// Largest |int8 − float| of the raw outputs over the fixture scans, the
+/// largest |float| output (for scale), and the page's table row.
+fn int8_vs_float(cfg: ModelConfig, scans: usize) -> (f32, f32, String) {
     let model = FloatModel::new(cfg, Weights::init(&cfg, 1)).unwrap();
     let images: Vec<Vec<u8>> = fixture_scans()
         .iter()
@@ -74,19 +75,50 @@ fn int8_vs_float(cfg: ModelConfig, scans: usize) -> (f32, f32) {
         images.len(),
         100.0 * worst / scale
     );
-    (worst, scale)
+    let row = format!(
+        "| {} | {} | {worst:.4} | {:.2} % | {worst_m:.4} m, {worst_deg:.2}° |",
+        cfg.name,
+        images.len(),
+        100.0 * worst / scale
+    );
+    (worst, scale, row)
 }
 
 #[test]
-fn micro_int8_tracks_float() {
-    let (worst, scale) = int8_vs_float(MICRO, 4);
-    assert!(worst <= 0.05 * scale, "int8 deviates {worst} of {scale}");
-}
-
-#[test]
-fn paper_int8_tracks_float() {
-    let (worst, scale) = int8_vs_float(PAPER, 1);
-    assert!(worst <= 0.10 * scale, "int8 deviates {worst} of {scale}");
+fn int8_tracks_float_as_the_results_page_says() {
+    let (worst, scale, micro) = int8_vs_float(MICRO, 4);
+    assert!(
+        worst <= 0.05 * scale,
+        "MICRO int8 deviates {worst} of {scale}"
+    );
+    let (worst, scale, paper) = int8_vs_float(PAPER, 1);
+    assert!(
+        worst <= 0.10 * scale,
+        "PAPER int8 deviates {worst} of {scale}"
+    );
+    let table = format!(
+        "| preset | scans | max \\|Δ\\| raw outputs | relative to the largest output | as a pose |\n\
+         | --- | --- | --- | --- | --- |\n{micro}\n{paper}\n"
+    );
+    let page =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../docs/results/inference.md");
+    let text = std::fs::read_to_string(&page).unwrap();
+    let begin = "<!-- begin int8-float: written by this test (RADARLOC_WRITE_RESULTS=1) -->\n";
+    let end = "<!-- end int8-float -->";
+    let (Some(a), Some(b)) = (text.find(begin), text.find(end)) else {
+        panic!("{}: no int8-float block", page.display())
+    };
+    let committed = &text[a + begin.len()..b];
+    if std::env::var_os("RADARLOC_WRITE_RESULTS").is_some() {
+        let new = format!("{}{table}{}", &text[..a + begin.len()], &text[b..]);
+        std::fs::write(&page, new).unwrap();
+    } else {
+        assert_eq!(
+            committed, table,
+            "docs/results/inference.md's int8-vs-float table is stale: run \
+             RADARLOC_WRITE_RESULTS=1 cargo test -p radarloc-tests --test model_pipeline"
+        );
+    }
 }
 
 #[test]
