@@ -2,7 +2,9 @@
 # The host-side measured blocks of docs/results/ (scripts/page.py), from
 # the `radarloc` commands that measure them:
 #
-#   docs/results/inference.md  budgets   `radarloc inspect --preset P --json`, every preset
+#   docs/results/inference.md  budgets, arena   `radarloc inspect --preset P --json`, every preset
+#   docs/results/inference.md, frontend.md  host-speed   docs/results/host-bench.tsv (scripts/bench-host.sh)
+#   docs/results/robustness.md stable    docs/fuzz/stable-*.log (scripts/fuzz.sh stable)
 #   docs/results/frontend.md   lut       `radarloc lut --width W --resolution R`, the built-in grids
 #   docs/results/frontend.md   sdk       `radarloc compare-reference SCAN --sdk OUT.f32`, the real scan
 #   docs/results/frontend.md   sim-ref   `radarloc compare-reference SEQ --width W ...`, the fixture scans
@@ -200,3 +202,17 @@ PY
 }
 host_speed inference | block docs/results/inference.md host-speed
 host_speed frontend | block docs/results/frontend.md host-speed
+# The arena each preset's plan takes against its lower bound (`inspect --json`).
+for p in MICRO PAPER; do $R inspect --preset "$p" --json; done | python3 -c '
+import json, sys
+dec, text, at = json.JSONDecoder(), sys.stdin.read(), 0
+print("| preset | arena (`MICRO_ARENA_BYTES`, `PAPER_ARENA_BYTES`) | lower bound (`inspect`: peak live activations) |")
+print("| --- | --- | --- |")
+while text[at:].strip():
+    while text[at].isspace():
+        at += 1
+    d, at = dec.raw_decode(text, at)
+    n, a, b = d["name"], d["arena_bytes"], d["peak_live_bytes"]
+    sp = lambda n: f"{n:,}".replace(",", " ")
+    print(f"| {n} | {sp(a)} B ({a / 1024:.1f} KiB) | {sp(b)} B — {100 * a / b - 100:.0f} % over |")
+' | block docs/results/inference.md arena

@@ -54,8 +54,11 @@ pub struct Inspection {
     pub weight_flash_bytes: u64,
     /// Polar→Cartesian lookup-table bytes for the input grid.
     pub lut_flash_bytes: u64,
-    /// Largest sum of int8 buffers live at once.
+    /// Largest sum of int8 buffers live at once (the arena's lower bound).
     pub peak_live_bytes: u64,
+    /// The activation arena the core plans (liveness, greedy by size;
+    /// `MICRO_ARENA_BYTES` for MICRO).
+    pub arena_bytes: u64,
     /// The Cartesian input image (u8).
     pub input_image_bytes: u64,
     /// The streaming converter's two rows.
@@ -127,6 +130,7 @@ pub fn inspect(cfg: &ModelConfig) -> Inspection {
         weight_flash_bytes: t.flash_bytes,
         lut_flash_bytes: (PolarLut::capacity_for(&cfg.input) * 8) as u64,
         peak_live_bytes: g.peak_live_bytes() as u64,
+        arena_bytes: g.plan_arena().size as u64,
         input_image_bytes: cfg.input.pixels() as u64,
         polar_row_bytes: radarloc_core::polar::stream_row_buffer_len(&geometry) as u64,
     }
