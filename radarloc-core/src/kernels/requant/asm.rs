@@ -33,6 +33,46 @@ macro_rules! short_pair {
     };
 }
 
+/// One value of the affine loop ([`ChannelRequant::requantize_scaled`]):
+/// `$op` (`smlatb` or `smlatt`: the weight in `{wr}`'s top half times
+/// `$lane`'s bottom or top halfword, plus `{base}`) into `$v`, then the
+/// short form as in [`short_pair`]: `SMMULR`, rounding and sign terms,
+/// `ASR` by `{wr}`'s low byte, `SSAT` to `i8`; `{h}` scratch.
+#[cfg(all(feature = "dsp", target_arch = "arm"))]
+macro_rules! scaled_value {
+    ($op:literal, $v:literal, $lane:literal) => {
+        concat!(
+            $op,
+            " ",
+            $v,
+            ", {wr}, ",
+            $lane,
+            ", {base}\n",
+            "smmulr {h}, ",
+            $v,
+            ", {mult}\n",
+            "add ",
+            $v,
+            ", {h}, {rnd}\n",
+            "add ",
+            $v,
+            ", ",
+            $v,
+            ", {h}, asr #31\n",
+            "asr ",
+            $v,
+            ", ",
+            $v,
+            ", {wr}\n",
+            "ssat ",
+            $v,
+            ", #8, ",
+            $v,
+            "\n",
+        )
+    };
+}
+
 /// Both bytes of `{x}` clamped lane-wise to `[min, max]` (registers holding
 /// the limit in bytes 0 and 1): the max, then the min, `{h}` scratch.
 #[cfg(all(feature = "dsp", target_arch = "arm"))]
@@ -336,32 +376,12 @@ impl ChannelRequant {
                 "ldr {b}, [{src}], #4",
                 "sxtb16 {e}, {b}",
                 "sxtb16 {o}, {b}, ror #8",
-                "smlatb {a}, {wr}, {e}, {base}",
-                "smmulr {h}, {a}, {mult}",
-                "add {a}, {h}, {rnd}",
-                "add {a}, {a}, {h}, asr #31",
-                "asr {a}, {a}, {wr}",
-                "ssat {a}, #8, {a}",
-                "smlatb {b}, {wr}, {o}, {base}",
-                "smmulr {h}, {b}, {mult}",
-                "add {b}, {h}, {rnd}",
-                "add {b}, {b}, {h}, asr #31",
-                "asr {b}, {b}, {wr}",
-                "ssat {b}, #8, {b}",
+                scaled_value!("smlatb", "{a}", "{e}"),
+                scaled_value!("smlatb", "{b}", "{o}"),
                 "bfi {a}, {b}, #8, #8",
-                "smlatt {b}, {wr}, {e}, {base}",
-                "smmulr {h}, {b}, {mult}",
-                "add {b}, {h}, {rnd}",
-                "add {b}, {b}, {h}, asr #31",
-                "asr {b}, {b}, {wr}",
-                "ssat {b}, #8, {b}",
+                scaled_value!("smlatt", "{b}", "{e}"),
                 "bfi {a}, {b}, #16, #8",
-                "smlatt {b}, {wr}, {o}, {base}",
-                "smmulr {h}, {b}, {mult}",
-                "add {b}, {h}, {rnd}",
-                "add {b}, {b}, {h}, asr #31",
-                "asr {b}, {b}, {wr}",
-                "ssat {b}, #8, {b}",
+                scaled_value!("smlatt", "{b}", "{o}"),
                 "bfi {a}, {b}, #24, #8",
                 "ldrd {h}, {b}, [sp]",
                 "ssub8 {e}, {a}, {h}",
