@@ -14,8 +14,8 @@
 #      fixtures/golden (written by `radarloc golden`).
 #   3. examples/kernels: the assembly-only fast paths (the upsample's table
 #      builder and row loops, the affine's loop) against TFLite's general
-#      requantization over 400 parameter sets each, on the M4F and the M33
-#      with DSP.
+#      requantization over 400 parameter sets each, on the M4F, the M33
+#      with DSP and the M55 with Helium.
 #   4. examples/isr_ingest: rows from SysTick at the radar's rate while the
 #      main loop runs the network (every row taken, poses bit-identical);
 #      examples/stm32f405 on QEMU netduinoplus2 (the part's memory map,
@@ -103,6 +103,12 @@ CARGO_TARGET_DIR=target/m33dsp CARGO_TARGET_THUMBV8M_MAIN_NONE_EABIHF_RUSTFLAGS=
 run_on cortex-m33 mps2-an505 target/m33dsp/thumbv8m.main-none-eabihf/release/examples/kernels | tee target/kernels-mps2-an505-dsp.log
 grep -q '^PASS upsample2x_s8' target/kernels-mps2-an505-dsp.log
 grep -q '^PASS affine_s8' target/kernels-mps2-an505-dsp.log
+# The M55 with Helium: the affine's `mve` loop against the same form.
+CARGO_TARGET_DIR=target/m55mve CARGO_TARGET_THUMBV8M_MAIN_NONE_EABIHF_RUSTFLAGS="-C target-cpu=cortex-m55" \
+  fw_build --release --example kernels --target thumbv8m.main-none-eabihf --features board-an547,mve
+run_on cortex-m55 mps3-an547 target/m55mve/thumbv8m.main-none-eabihf/release/examples/kernels | tee target/kernels-mps3-an547-mve.log
+grep -q '^PASS upsample2x_s8' target/kernels-mps3-an547-mve.log
+grep -q '^PASS affine_s8' target/kernels-mps3-an547-mve.log
 
 echo "== rows from an interrupt at the radar's rate while the network runs (mps2-an386)"
 fw_build --release --example isr_ingest

@@ -73,6 +73,26 @@ pub(super) fn sadd16(a: u32, b: u32) -> u32 {
     r
 }
 
+/// `acc + Σ |a_i − b_i|` over the four unsigned bytes (USADA8).
+#[cfg_attr(feature = "mve", allow(dead_code))] // Helium sums filters itself
+#[inline(always)]
+pub(super) fn usada8(a: u32, b: u32, acc: u32) -> u32 {
+    let r: u32;
+    // SAFETY: USADA8 reads and writes registers only: no memory, no
+    // stack, no flags.
+    unsafe {
+        asm!(
+            "usada8 {r}, {a}, {b}, {acc}",
+            a = in(reg) a,
+            b = in(reg) b,
+            acc = in(reg) acc,
+            r = lateout(reg) r,
+            options(pure, nomem, nostack, preserves_flags)
+        );
+    }
+    r
+}
+
 /// The byte-wise signed maximum of `a` and `b` (SSUB8 sets a GE flag per
 /// byte lane, SEL takes `a`'s lanes where it is set).
 #[inline(always)]

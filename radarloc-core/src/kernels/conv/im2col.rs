@@ -305,7 +305,7 @@ fn gather_inside<const K: usize>(
 /// `dst.copy_from_slice(src)` for the few bytes of a patch row, as a loop
 /// the optimizer keeps inline (a `memcpy` call costs more than 3 bytes).
 #[inline(always)]
-fn copy_short(dst: &mut [i8], src: &[i8]) {
+pub(super) fn copy_short(dst: &mut [i8], src: &[i8]) {
     for i in 0..dst.len() {
         if let (Some(d), Some(&s)) = (dst.get_mut(i), src.get(i)) {
             *d = s;

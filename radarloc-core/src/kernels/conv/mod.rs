@@ -32,6 +32,7 @@
 
 mod direct;
 mod dot;
+mod filter_sum;
 mod helium;
 mod im2col;
 mod interleaved;
@@ -129,10 +130,7 @@ impl<'b> Conv<'_, 'b> {
     /// nothing.
     fn folded_bias(&self, co: usize) -> Result<i32, Error> {
         let c = self.channel(co)?;
-        let sum = c
-            .filter
-            .iter()
-            .fold(0i32, |s, &x| s.wrapping_add(i32::from(x)));
+        let sum = filter_sum::filter_sum(c.filter);
         Ok(c.bias
             .wrapping_add(sum.wrapping_mul(self.params.input_offset)))
     }
@@ -172,7 +170,8 @@ struct Channel<'b> {
 /// Which loop nest computes the convolution.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(crate) enum Schedule {
-    /// [`interleaved`] where it runs (with the `dsp` feature on Arm),
+    /// [`interleaved`] where it runs (with the `dsp` feature on Arm, and
+    /// on x86-64),
     /// else [`direct`] where it runs, else [`im2col`] where it pays, else
     /// [`tiled`].
     Auto,
@@ -250,11 +249,11 @@ pub(crate) fn convolve_s8_with(
         out: out_dims,
     }
     .checked(out.len())?;
-    // Auto takes the interleaved schedule where `SMLAD` runs it: its
-    // portable form (the same sums, for the tests and other targets) costs
-    // more than the direct and im2col schedules without DSP instructions
-    // (the Cortex-M33 without DSP: 171 M instructions a MICRO scan against
-    // 99.5 M).
+    // Auto takes the interleaved schedule where `SMLAD` runs it, or
+    // `PMADDWD` (SSE2, every x86-64 host): its portable form (the same
+    // sums, for the tests and other targets) costs more than the direct
+    // and im2col schedules without such instructions (the Cortex-M33
+    // without DSP: 171 M instructions a MICRO scan against 99.5 M).
     // Auto takes the Helium schedule where MVE runs it (feature `mve` on
     // Arm: the Cortex-M55), ahead of the interleaved one.
     let helium = schedule == Schedule::Helium
@@ -263,7 +262,11 @@ pub(crate) fn convolve_s8_with(
         return helium::convolve(&conv, out);
     }
     let interleave = schedule == Schedule::Interleaved
-        || (schedule == Schedule::Auto && cfg!(all(feature = "dsp", target_arch = "arm")));
+        || (schedule == Schedule::Auto
+            && cfg!(any(
+                all(feature = "dsp", target_arch = "arm"),
+                target_arch = "x86_64"
+            )));
     if interleave && interleaved::applies(&conv) {
         return interleaved::convolve(&conv, out);
     }

@@ -12,6 +12,11 @@ use crate::error::Error;
 pub(super) struct Outputs {
     range: OutputRange,
     channels: [ChannelRequant; MAX_COUT],
+    /// Each channel's rounding term with the output offset folded in
+    /// ([`ChannelRequant::folded_round`]), for the assembly run: decoded
+    /// here once a call, not once a row (its 64-bit range check was about
+    /// 30 instructions on the M4F, 0.2 M a MICRO scan).
+    folded: [Option<i32>; MAX_COUT],
 }
 
 /// Output channels the requantization table holds (1 KiB of stack).
@@ -33,23 +38,26 @@ impl Outputs {
                 conv.sum_bound(),
             );
         }
+        let mut folded = [None; MAX_COUT];
+        for (f, q) in folded.iter_mut().zip(used.iter()) {
+            *f = q.folded_round(output_offset);
+        }
         Ok(Self {
             range: OutputRange::new(output_offset, min, max),
             channels,
+            folded,
         })
     }
 
-    /// Channel `co`'s requantization.
+    /// Channel `co`'s accumulators `acc` (an even count) requantized into
+    /// `y`.
     #[inline(always)]
-    pub(super) fn channel(&self, co: usize) -> Result<ChannelRequant, Error> {
-        self.channels.get(co).copied().ok_or(Error::OperandShape)
-    }
-
-    /// `acc` (an even count) requantized into `y`.
-    #[inline(always)]
-    pub(super) fn put(&self, q: &ChannelRequant, acc: &[i32], y: &mut [i8]) {
-        if q.requantize_run(&self.range, acc, y) {
-            return;
+    pub(super) fn put(&self, co: usize, acc: &[i32], y: &mut [i8]) -> Result<(), Error> {
+        let q = self.channels.get(co).ok_or(Error::OperandShape)?;
+        if let Some(Some(round)) = self.folded.get(co) {
+            if q.requantize_run(*round, &self.range, acc, y) {
+                return Ok(());
+            }
         }
         let pairs = y
             .as_chunks_mut::<2>()
@@ -65,5 +73,6 @@ impl Outputs {
                 *o = q.pair_as::<false>(a, b, &self.range);
             }
         }
+        Ok(())
     }
 }

@@ -304,20 +304,19 @@ impl ChannelRequant {
 
     /// One channel's output run in the short form: accumulators `acc`
     /// (contiguous, two at a time) into `min(out.len(), acc.len()) / 2`
-    /// pairs of bytes of `out`. `false` (nothing written) unless the
-    /// channel allows the folded form ([`ChannelRequant::folded_round`]).
+    /// pairs of bytes of `out`, with `round` the channel's
+    /// [`ChannelRequant::folded_round`] for `range`'s offset (the caller
+    /// decoded it once). Always `true` (written) with `dsp`.
     /// The loop of [`ChannelRequant::requantize_row`] over a plain row.
     #[inline(always)]
-    pub(in crate::kernels) fn requantize_run(
+    pub(super) fn requantize_run_dsp(
         &self,
+        round: i32,
         range: &OutputRange,
         acc: &[i32],
         out: &mut [i8],
     ) -> bool {
         let n = out.len().min(acc.len()) / 2;
-        let Some(round) = self.folded_round(range.offset) else {
-            return false;
-        };
         if n == 0 {
             return true;
         }
@@ -346,7 +345,7 @@ impl ChannelRequant {
     /// in the shift register's top half (`ASR` reads only its low byte),
     /// so the loop fits in twelve registers.
     #[inline(always)]
-    pub(in crate::kernels) fn requantize_scaled(
+    pub(super) fn requantize_scaled_dsp(
         &self,
         range: &OutputRange,
         w: i8,
@@ -414,7 +413,7 @@ impl ChannelRequant {
 impl ChannelRequant {
     /// No assembly without the `dsp` feature: 0, nothing written.
     #[inline(always)]
-    pub(in crate::kernels) fn requantize_scaled(
+    pub(super) fn requantize_scaled_dsp(
         &self,
         _: &OutputRange,
         _: i8,
@@ -438,8 +437,9 @@ impl ChannelRequant {
 
     /// No assembly without the `dsp` feature: `false`, nothing written.
     #[inline(always)]
-    pub(in crate::kernels) fn requantize_run(
+    pub(super) fn requantize_run_dsp(
         &self,
+        _: i32,
         _: &OutputRange,
         _: &[i32],
         _: &mut [i8],

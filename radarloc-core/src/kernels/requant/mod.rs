@@ -338,7 +338,72 @@ impl OutputRange {
 }
 
 mod asm;
+#[cfg(all(feature = "mve", target_arch = "arm"))]
+mod mve;
 pub(super) use asm::pairs;
+
+impl ChannelRequant {
+    /// One channel's accumulators `acc` into `out` in the short form, with
+    /// `round` its [`ChannelRequant::folded_round`] for `range`'s offset
+    /// (the caller decoded it once): Helium with the `mve` feature, four
+    /// outputs a vector, else the `dsp` loop, two at a time
+    /// (`min(out.len(), acc.len()) / 2` pairs). `false` (nothing written)
+    /// where neither runs: the kernels' portable loops take it.
+    #[inline(always)]
+    pub(super) fn requantize_run(
+        &self,
+        round: i32,
+        range: &OutputRange,
+        acc: &[i32],
+        out: &mut [i8],
+    ) -> bool {
+        #[cfg(all(feature = "mve", target_arch = "arm"))]
+        if mve::requantize_run(self, round, range, acc, out) {
+            return true;
+        }
+        self.requantize_run_dsp(round, range, acc, out)
+    }
+
+    /// The affine kernel's plane in the short form, `y[i] =
+    /// clamp(MBQM(base + w·x[i]) + offset)`: Helium with `mve` (every
+    /// value), else the `dsp` loop (four at a time). Returns how many it
+    /// wrote, from the start: 0 where neither runs or the channel does not
+    /// allow the folded form ([`ChannelRequant::folded_round`]).
+    #[inline(always)]
+    pub(super) fn requantize_scaled(
+        &self,
+        range: &OutputRange,
+        w: i8,
+        x: &[i8],
+        y: &mut [i8],
+    ) -> usize {
+        #[cfg(all(feature = "mve", target_arch = "arm"))]
+        if let Some(done) = mve::requantize_scaled(self, range, w, x, y) {
+            return done;
+        }
+        self.requantize_scaled_dsp(range, w, x, y)
+    }
+
+    /// The three-group mean in the short form, `out[i] = clamp(MBQM(base +
+    /// a[i] + b[i] + c[i]) + offset)`, with Helium (`mve`): how many it
+    /// wrote from the start, or `None` where it does not run (the caller's
+    /// loops take it).
+    #[inline(always)]
+    pub(super) fn requantize_sum3(
+        &self,
+        range: &OutputRange,
+        groups: [&[i8]; 3],
+        out: &mut [i8],
+    ) -> Option<usize> {
+        #[cfg(all(feature = "mve", target_arch = "arm"))]
+        return mve::requantize_sum3(self, range, groups, out);
+        #[cfg(not(all(feature = "mve", target_arch = "arm")))]
+        {
+            let _ = (range, groups, out);
+            None
+        }
+    }
+}
 
 /// `⌊(a·b + 2³¹) / 2³²⌋`: the high word of the product, rounded (`SMMULR`
 /// with the core's `dsp` feature on Arm).

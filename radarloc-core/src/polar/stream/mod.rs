@@ -469,13 +469,41 @@ impl<'l, 'b> StreamingConverter<'l, 'b> {
         // bins past `bins_read` are never read, so never kept.
         let used = self.bins_read.min(bins);
         if let (Some(prev), Some(src)) = (self.rows.get_mut(..used), power.get(..used)) {
-            prev.copy_from_slice(src);
+            copy_row(prev, src);
         }
         if first {
             let row0 = self.rows.get_mut(bins..bins + used);
             if let (Some(row0), Some(src)) = (row0, power.get(..used)) {
-                row0.copy_from_slice(src);
+                copy_row(row0, src);
             }
         }
+    }
+}
+
+/// `dst.copy_from_slice(src)` for a kept row (MICRO keeps about 1 550
+/// bytes a row, 400 rows a turn), 16 bytes a turn as four word loads and
+/// stores. Bare-metal Rust's `memcpy` is compiler-builtins' loop, 4.3
+/// instructions a word on the Cortex-M4F: 0.6 M a MICRO scan. Written as
+/// words, not a byte-array assignment, which the optimizer turns back into
+/// that `memcpy` call (the tail of under 16 bytes may still be one).
+/// Copies `min` of the lengths.
+fn copy_row(dst: &mut [u8], src: &[u8]) {
+    let (d16, d_tail) = dst.as_chunks_mut::<16>();
+    let (s16, s_tail) = src.as_chunks::<16>();
+    for (d, &s) in d16.iter_mut().zip(s16) {
+        let [a0, a1, a2, a3, b0, b1, b2, b3, c0, c1, c2, c3, e0, e1, e2, e3] = s;
+        let words = [
+            [a0, a1, a2, a3],
+            [b0, b1, b2, b3],
+            [c0, c1, c2, c3],
+            [e0, e1, e2, e3],
+        ]
+        .map(u32::from_le_bytes);
+        for (dw, w) in d.as_chunks_mut::<4>().0.iter_mut().zip(words) {
+            *dw = w.to_le_bytes();
+        }
+    }
+    for (d, s) in d_tail.iter_mut().zip(s_tail) {
+        *d = *s;
     }
 }

@@ -237,9 +237,8 @@ fn put_pair(
     at: [usize; 2],
 ) -> Result<(), Error> {
     for (c, (acc, at)) in acc.into_iter().zip(at).enumerate() {
-        let q = outputs.channel(co + c)?;
         let y = out.get_mut(at..at + acc.len()).ok_or(Error::OperandShape)?;
-        outputs.put(&q, acc, y);
+        outputs.put(co + c, acc, y)?;
     }
     Ok(())
 }

@@ -11,6 +11,7 @@
 //! then the 2 × 2 blocks of [`super::vector_blocks`] run over `cin·k²` bytes. A
 //! window row inside the image is one copy of `k` bytes.
 
+use super::super::im2col::copy_short;
 use super::super::outputs::Outputs;
 use super::super::Conv;
 use super::{vector_blocks, MAX_W, STAGE_BYTES};
@@ -76,7 +77,9 @@ fn stage_patches(conv: &Conv<'_, '_>, oy: usize, stage: &mut [i8]) -> Result<(),
                 let start = (x * stride).checked_sub(pad);
                 match (row, start) {
                     (Some(row), Some(ix)) if ix + k <= w => {
-                        dst.copy_from_slice(row.get(ix..ix + k).ok_or(Error::OperandShape)?);
+                        // A byte loop, not a `memcpy` call (6 322 a MICRO
+                        // scan, 0.3 M instructions for their 7 bytes each).
+                        copy_short(dst, row.get(ix..ix + k).ok_or(Error::OperandShape)?);
                     }
                     (Some(row), _) => {
                         for (kx, cell) in dst.iter_mut().enumerate() {
