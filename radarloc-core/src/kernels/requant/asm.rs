@@ -306,8 +306,8 @@ impl ChannelRequant {
     /// (contiguous, two at a time) into `min(out.len(), acc.len()) / 2`
     /// pairs of bytes of `out`, with `round` the channel's
     /// [`ChannelRequant::folded_round`] for `range`'s offset (the caller
-    /// decoded it once). Always `true` (written) with `dsp`.
-    /// The loop of [`ChannelRequant::requantize_row`] over a plain row.
+    /// decoded it once): the loop of [`ChannelRequant::requantize_row`]
+    /// over a plain row. Always `true` (written) with `dsp`.
     #[inline(always)]
     pub(super) fn requantize_run_dsp(
         &self,
