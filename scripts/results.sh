@@ -54,7 +54,9 @@ for d in rows:
 PY
 )
 }
-for p in MICRO PAPER MICRO-UNET MICRO-NOATT MICRO-RESNET; do $R inspect --preset "$p" --json; done | budgets_table | block docs/results/inference.md budgets
+# Every preset's `inspect --json` document, once: the budgets and the arena tables read it.
+inspect_json=$(for p in MICRO PAPER MICRO-UNET MICRO-NOATT MICRO-RESNET; do $R inspect --preset "$p" --json; done)
+budgets_table <<< "$inspect_json" | block docs/results/inference.md budgets
 
 {
   echo "| grid | entries | exceptions (float32 corner cases, the centre pixel) | bytes | a full-grid table would be |"
@@ -203,7 +205,7 @@ PY
 host_speed inference | block docs/results/inference.md host-speed
 host_speed frontend | block docs/results/frontend.md host-speed
 # The arena each preset's plan takes against its lower bound (`inspect --json`).
-for p in MICRO PAPER; do $R inspect --preset "$p" --json; done | python3 -c '
+python3 -c '
 import json, sys
 dec, text, at = json.JSONDecoder(), sys.stdin.read(), 0
 print("| preset | arena (`MICRO_ARENA_BYTES`, `PAPER_ARENA_BYTES`) | lower bound (`inspect`: peak live activations) |")
@@ -212,7 +214,9 @@ while text[at:].strip():
     while text[at].isspace():
         at += 1
     d, at = dec.raw_decode(text, at)
+    if d["name"] not in ("MICRO", "PAPER"):
+        continue
     n, a, b = d["name"], d["arena_bytes"], d["peak_live_bytes"]
     sp = lambda n: f"{n:,}".replace(",", " ")
     print(f"| {n} | {sp(a)} B ({a / 1024:.1f} KiB) | {sp(b)} B — {100 * a / b - 100:.0f} % over |")
-' | block docs/results/inference.md arena
+' <<< "$inspect_json" | block docs/results/inference.md arena
