@@ -24,8 +24,11 @@
 # chosen on the validation traversal (never a test one): those whose int8
 # mean translation error there is lowest. Weights from a quantization-aware
 # run come with the ranges they trained (WEIGHTS minus .safetensors plus
-# .ranges.json); those are a candidate too (`pack --ranges`), shipped as
-# fixtures/models/micro.ranges.json when chosen.
+# .ranges.json); those are a candidate too (`pack --ranges`). Either way
+# fixtures/models/micro.{safetensors,ranges.json} are the weights and the
+# ranges the blob was quantized with (trained, or calibrated: then the
+# equalized weights and `pack --write-ranges`), so that `pack --weights
+# micro.safetensors --ranges micro.ranges.json` makes micro.rlm's network.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 weights=$1
@@ -111,7 +114,13 @@ else
   # shellcheck disable=SC2086
   $R pack --weights fixtures/models/micro.safetensors --calibrate $best_set \
     --percentile "$best" "${eq_flag[@]}" --fix-noise-data "$data/$val_seq" \
-    --equalized-weights "$tmp/equalized.safetensors" --out fixtures/models/micro.rlm
+    --equalized-weights "$tmp/equalized.safetensors" --write-ranges "$tmp/ranges.json" \
+    --out fixtures/models/micro.rlm
+  # Shipped as quantized: the weights after equalization (the same float
+  # function) and the calibrated ranges, from which `pack --ranges` makes
+  # this blob again and the PyTorch QAT forward simulates it code for code.
+  cp "$tmp/equalized.safetensors" fixtures/models/micro.safetensors
+  cp "$tmp/ranges.json" fixtures/models/micro.ranges.json
 fi
 echo "chosen: $choice"
 $R golden --model fixtures/models/micro.rlm --out fixtures/golden --scans \

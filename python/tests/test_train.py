@@ -136,8 +136,10 @@ class ForwardConformance(unittest.TestCase):
         self.assertLess((q - ref["log_q"]).abs().max().item(), 1e-4)
 
     def test_shipped_blob_runs_the_trained_network(self):
-        """The shipped blob (packed with its trained ranges) against the QAT
-        forward it was trained as, layer by layer (`layer_diff`), on every
+        """The shipped blob (packed from fixtures/models/micro.safetensors and
+        micro.ranges.json: the ranges QAT trained, or those `pack` calibrated,
+        with the weights it quantized) against the QAT forward of those
+        weights and ranges, layer by layer (`layer_diff`), on every
         scan of a fixture sequence: with the blob's rounding simulated (`rounding="tflite"`) every
         int8 code of every layer is the integer reference's, and the float
         head outputs agree within 1e-4; rounding to nearest once misses

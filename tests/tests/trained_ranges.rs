@@ -8,7 +8,7 @@ use radarloc_core::model::{ModelConfig, MICRO};
 use radarloc_core::ScanGeometry;
 use radarloc_host::reference::float::FloatModel;
 use radarloc_host::tools::ptq::{
-    calibrate, calibration_report, pack_trained, quantize, GroupRange,
+    calibrate, calibration_report, pack, pack_trained, quantize, GroupRange,
 };
 use radarloc_host::tools::trained_ranges::{RangesError, TrainedRanges};
 use radarloc_host::weights::Weights;
@@ -66,6 +66,36 @@ fn trained_ranges_quantize_as_the_same_calibrated_ranges() {
         assert_eq!(report.lines().count() - 1, trained.groups.len(), "{report}");
         assert!(report.lines().skip(1).all(|l| l.ends_with('–')), "{report}");
     }
+}
+
+/// `pack --write-ranges`: the ranges a calibrated, equalized pack used,
+/// written as a ranges file and read back, quantize the equalized weights
+/// into the same model; the file lists exactly the groups QAT would train.
+/// On MICRO, whose dense blocks' concatenations equalization stretches
+/// (MICRO-RESNET has none to stretch).
+#[test]
+fn written_calibrated_ranges_pack_the_same_blob() {
+    let cfg = MICRO;
+    let model = FloatModel::new(cfg, Weights::init(&cfg, 5)).unwrap();
+    let images = fixture_images(&cfg, 2);
+    let calibrated = pack(&model, &images, 99.9, true, ScanGeometry::CTS350X).unwrap();
+    assert!(!calibrated.equalization.groups.is_empty());
+    let file =
+        TrainedRanges::of_calibrated(&cfg, calibrated.float.graph(), &calibrated.ranges, 99.9)
+            .unwrap();
+    let text = serde_json::to_string_pretty(&file).unwrap();
+    let read = TrainedRanges::parse(&text).unwrap();
+    assert_eq!(read, file);
+    let groups: Vec<usize> = read.groups.iter().map(|g| g.group).collect();
+    let expected: Vec<usize> = (0..calibrated.ranges.len())
+        .filter(|&g| trained(&cfg, g))
+        .collect();
+    assert_eq!(groups, expected);
+    let again = pack_trained(&calibrated.float, &read, ScanGeometry::CTS350X).unwrap();
+    assert_eq!(again.quant, calibrated.quant);
+    // The weights before equalization, with the same ranges, are another model.
+    let plain = pack_trained(&model, &read, ScanGeometry::CTS350X).unwrap();
+    assert_ne!(plain.quant, calibrated.quant);
 }
 
 #[test]

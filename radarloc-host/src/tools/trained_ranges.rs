@@ -15,8 +15,13 @@
 //! `group` is a quantization group as the graph description numbers it
 //! (`radarloc inspect --graph`: a buffer's `group`); every group `pack`
 //! would calibrate must be listed once, and nothing else.
+//!
+//! `pack --write-ranges` writes the same file for the ranges it
+//! calibrated ([`TrainedRanges::of_calibrated`]): with the weights it
+//! quantized (`--equalized-weights`), `pack --ranges` then makes the same
+//! blob again, and the PyTorch QAT forward simulates it code for code.
 
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 use radarloc_core::model::graph::BufferKind;
 use radarloc_core::model::ModelConfig;
@@ -30,7 +35,7 @@ pub const FORMAT: &str = "radarloc-trained-ranges";
 pub const VERSION: u32 = 1;
 
 /// A ranges file as read (not yet checked against a graph).
-#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 pub struct TrainedRanges {
     /// Must be [`FORMAT`].
     pub format: String,
@@ -47,7 +52,7 @@ pub struct TrainedRanges {
 }
 
 /// One group's range.
-#[derive(Clone, Copy, Debug, Deserialize, PartialEq)]
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq)]
 pub struct TrainedGroup {
     /// The quantization group (the graph description's `group`).
     pub group: usize,
@@ -104,6 +109,39 @@ pub enum RangesError {
 }
 
 impl TrainedRanges {
+    /// The file for ranges `pack` calibrated on `graph` at `percentile`:
+    /// every calibrated group's range as used (`lo`, `hi`, which hold 0),
+    /// so that [`Self::group_ranges`] gives `quantize` the same ranges.
+    /// `None` if a calibrated group saw no values (no finite range).
+    pub fn of_calibrated(
+        cfg: &ModelConfig,
+        graph: &HostGraph,
+        ranges: &[GroupRange],
+        percentile: f64,
+    ) -> Option<Self> {
+        let groups = calibrated_groups(graph)
+            .iter()
+            .enumerate()
+            .filter(|&(_, &needed)| needed)
+            .map(|(group, _)| {
+                let r = ranges.get(group).filter(|r| r.count > 0)?;
+                Some(TrainedGroup {
+                    group,
+                    lo: r.lo,
+                    hi: r.hi,
+                })
+            })
+            .collect::<Option<Vec<_>>>()?;
+        Some(Self {
+            format: FORMAT.to_owned(),
+            version: VERSION,
+            preset: cfg.name.to_owned(),
+            fingerprint: format!("{:#018x}", cfg.fingerprint()),
+            percentile,
+            groups,
+        })
+    }
+
     /// Parses a ranges file's text (no graph check yet).
     pub fn parse(text: &str) -> Result<Self, RangesError> {
         let r: Self = serde_json::from_str(text).map_err(|e| RangesError::Parse(e.to_string()))?;

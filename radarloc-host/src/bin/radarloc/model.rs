@@ -137,6 +137,12 @@ pub struct Pack {
     /// same function as `--weights`): `quant-error`'s layer-by-layer reference.
     #[arg(long)]
     equalized_weights: Option<PathBuf>,
+    /// Also write the calibrated activation ranges in the trained-ranges
+    /// format: `pack --weights EQUALIZED --ranges FILE` (EQUALIZED from
+    /// `--equalized-weights`, or the weights themselves with
+    /// `--no-equalize`) makes the same blob again.
+    #[arg(long, conflicts_with = "ranges")]
+    write_ranges: Option<PathBuf>,
     /// Held-out sequence folders (with ground truth; the validation
     /// traversal, never a test one) to calibrate the fix noise the pose
     /// filter uses on, stored in the blob (`tracking::fix_noise`).
@@ -198,6 +204,16 @@ impl Pack {
         write(&self.out, &blob)?;
         if let Some(path) = &self.equalized_weights {
             packed.float.weights().save(path).map_err(at(path))?;
+        }
+        if let Some(path) = &self.write_ranges {
+            let ranges = TrainedRanges::of_calibrated(
+                &cfg,
+                packed.float.graph(),
+                &packed.ranges,
+                self.percentile,
+            )
+            .ok_or("a calibrated group saw no values: no range to write")?;
+            write(path, serde_json::to_string_pretty(&ranges)?.as_bytes())?;
         }
         let text = calibration_report(&packed.float, &packed.ranges);
         match &self.report {
