@@ -31,7 +31,7 @@ pub fn mean_s8(
                 params.activation.min,
                 params.activation.max,
             );
-            let done = mean3_runs(&q, params.output_offset, &range, [a, b, c], out);
+            let done = mean3_runs(&q, &range, [a, b, c], out);
             let [a, b, c] = [a, b, c].map(|x| x.get(done..).unwrap_or_default());
             let out = out.get_mut(done..).unwrap_or_default();
             mean3_pairs(&q, &range, [a, b, c], out);
@@ -78,7 +78,6 @@ fn mean3_pairs(q: &ChannelRequant, range: &OutputRange, [a, b, c]: [&[i8]; 3], o
 /// does not allow the form).
 fn mean3_runs(
     q: &ChannelRequant,
-    offset: i32,
     range: &OutputRange,
     [a, b, c]: [&[i8]; 3],
     out: &mut [i8],
@@ -87,7 +86,7 @@ fn mean3_runs(
         return done;
     }
     let Some(round) = q
-        .folded_round(offset)
+        .folded_round(range.offset())
         .filter(|_| cfg!(all(feature = "dsp", target_arch = "arm")))
     else {
         return 0;

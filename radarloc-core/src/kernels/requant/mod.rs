@@ -312,6 +312,11 @@ impl OutputRange {
         }
     }
 
+    /// The output offset this range adds before it clamps.
+    pub(super) fn offset(&self) -> i32 {
+        self.offset
+    }
+
     /// `[clamp(a + offset), clamp(b + offset)]`, as [`clamp_s8`] would.
     #[inline(always)]
     fn clamp_pair(&self, a: i32, b: i32) -> [i8; 2] {
