@@ -25,7 +25,9 @@
 #   5. scripts/ship-micro.sh packs it (its own rule on the validation
 #      traversal: calibrated or trained ranges), writes the golden vectors
 #      and the evaluation: test split, generalization split, both
-#      nearest-neighbour baselines, the pose filter (EVAL_DIR=docs/eval/v2).
+#      nearest-neighbour baselines, the pose filter (EVAL_DIR=docs/eval/v2);
+#   6. the new model on the v1 benchmark's five test traversals, beside the
+#      model shipped before it (docs/eval/v2/v1-test-table.md).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 work=${1:-out/v2-ship}
@@ -108,3 +110,15 @@ echo "shipping $best ($best_err m on the validation traversal)" | tee -a "$work/
 # 5. Pack, golden vectors, evaluation.
 EVAL_DIR=docs/eval/v2 bash scripts/ship-micro.sh "$best" "$data" "$inputs"
 cp "$work/qat-epochs.txt" docs/eval/v2/qat-epochs.txt
+
+# 6. The new model on the v1 benchmark's held-out traversals, beside the
+#    model shipped before it (docs/eval/table.md: the same traversals, the
+#    same every 5th scan). v1 is reproducible bit for bit: only those five
+#    traversals are simulated again.
+v1=$work/v1
+read -r -a v1_test <<< "$(awk -F'|' '$2 ~ /^ 20/ { gsub(/ /, "", $2); print $2 }' docs/eval/table.md | tr '\n' ' ')"
+if [ "$(for s in "${v1_test[@]}"; do ls "$v1/$s/radar.timestamps"; done 2>/dev/null | wc -l)" -lt "${#v1_test[@]}" ]; then
+  $R simulate --out "$v1" --version v1 --validation 1 --extra-train 5 --only "${v1_test[@]}"
+fi
+$R eval --model fixtures/models/micro.rlm --weights fixtures/models/micro.safetensors \
+  --data "$v1" --seqs "${v1_test[@]}" --every 5 | tee docs/eval/v2/v1-test-table.md
