@@ -8,8 +8,11 @@
 #   docs/results/frontend.md   lut       `radarloc lut --width W --resolution R`, the built-in grids
 #   docs/results/frontend.md   sdk       `radarloc compare-reference SCAN --sdk OUT.f32`, the real scan
 #   docs/results/frontend.md   sim-ref   `radarloc compare-reference SEQ --width W ...`, the fixture scans
-#   docs/results/training.md   ship, qat-forward   docs/eval/table.md, docs/eval/qat-forward-table.md (scripts/ship-micro.sh)
-#   docs/results/filter.md     filter    docs/eval/filter-table.md (scripts/ship-micro.sh)
+#   docs/results/training.md   ship-v2, ship-v2-baselines, ship-v2-generalization, ship-v2-on-v1
+#                              docs/eval/v2/*table.md (scripts/ship-v2.sh: the shipped model)
+#   docs/results/filter.md     filter-v2 docs/eval/v2/filter-table.md (the same)
+#   docs/results/training.md   ship, qat-forward   docs/eval/table.md, docs/eval/qat-forward-table.md (the v1 ship)
+#   docs/results/filter.md     filter    docs/eval/filter-table.md (the v1 ship)
 #   docs/results/training.md   ablation-torch, ablation-burn   docs/ablation/torch/table.md (scripts/ablation-torch.sh), docs/ablation/table.md (scripts/ablation.sh)
 #   docs/results/robustness.md libfuzzer docs/fuzz/libfuzzer-campaign.tsv (scripts/fuzz.sh campaign)
 #
@@ -118,6 +121,13 @@ fi
 # with a given text (`table_after FILE TEXT`).
 first_table() { awk '/^\|/ { t = 1; print; next } t { exit }' "$1"; }
 table_after() { awk -v s="$2" 'index($0, s) == 1 { f = 1; next } f && /^\|/ { t = 1; print; next } t { exit }' "$1"; }
+# The shipped model (docs/eval/v2, scripts/ship-v2.sh) ...
+first_table docs/eval/v2/table.md | block docs/results/training.md ship-v2
+grep '^NN ' docs/eval/v2/table.md | sed 's/$/\n/' | block docs/results/training.md ship-v2-baselines
+first_table docs/eval/v2/generalization-table.md | block docs/results/training.md ship-v2-generalization
+first_table docs/eval/v2/v1-test-table.md | block docs/results/training.md ship-v2-on-v1
+table_after docs/eval/v2/filter-table.md "pose filter" | block docs/results/filter.md filter-v2
+# ... and the one shipped before it, on v1 (docs/eval).
 first_table docs/eval/table.md | block docs/results/training.md ship
 first_table docs/eval/qat-forward-table.md | block docs/results/training.md qat-forward
 table_after docs/eval/filter-table.md "pose filter" | block docs/results/filter.md filter
