@@ -83,8 +83,7 @@ fn written_calibrated_ranges_pack_the_same_blob() {
     let file =
         TrainedRanges::of_calibrated(&cfg, calibrated.float.graph(), &calibrated.ranges, 99.9)
             .unwrap();
-    let text = serde_json::to_string_pretty(&file).unwrap();
-    let read = TrainedRanges::parse(&text).unwrap();
+    let read = TrainedRanges::parse(&file.to_text().unwrap()).unwrap();
     assert_eq!(read, file);
     let groups: Vec<usize> = read.groups.iter().map(|g| g.group).collect();
     let expected: Vec<usize> = (0..calibrated.ranges.len())

@@ -142,6 +142,11 @@ impl TrainedRanges {
         })
     }
 
+    /// The file's text, as [`Self::parse`] reads it (`pack --write-ranges`).
+    pub fn to_text(&self) -> Result<String, serde_json::Error> {
+        serde_json::to_string_pretty(self)
+    }
+
     /// Parses a ranges file's text (no graph check yet).
     pub fn parse(text: &str) -> Result<Self, RangesError> {
         let r: Self = serde_json::from_str(text).map_err(|e| RangesError::Parse(e.to_string()))?;

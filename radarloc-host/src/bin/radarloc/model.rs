@@ -213,7 +213,7 @@ impl Pack {
                 self.percentile,
             )
             .ok_or("a calibrated group saw no values: no range to write")?;
-            write(path, serde_json::to_string_pretty(&ranges)?.as_bytes())?;
+            write(path, ranges.to_text()?)?;
         }
         let text = calibration_report(&packed.float, &packed.ranges);
         match &self.report {
