@@ -16,6 +16,8 @@
 #      cycle from 1e-3, two seeds side by side (one process per core);
 #      rule: the seed whose best epoch has the lower validation mean error
 #      goes on, from that best epoch;
+#   3b. a second cosine cycle from that best epoch (20 epochs, lr 3e-4 to
+#      1e-6); rule: it goes on if its best validation mean is lower;
 #   4. quantization-aware training from it (pack's int8 in the forward
 #      pass with the blob's own rounding, fp32, 12 epochs, lr 1e-4 cosine
 #      to 1e-6), loss weights from where stage 3 ended;
@@ -90,14 +92,33 @@ float=$runs/float-s1; awk -v a="$b2" -v b="$b1" 'BEGIN { exit !(a < b) }' && flo
 echo "float: seed 1 best validation mean $b1 m, seed 2 $b2 m → $float"
 beta=$(history_field "$float" "h[-1]['beta']"); gamma=$(history_field "$float" "h[-1]['gamma']")
 
-# 4. Quantization-aware training.
+# 3b. A second cosine cycle from that seed's best epoch (the first cycle was
+#     still improving near its end): 20 epochs, lr 3e-4 to 1e-6, warmup 500,
+#     the same seed, loss weights from where the first cycle ended.
+#     rule: it goes on if its best validation mean is lower.
+ft=$runs/float-ft
+if ! finished "$ft" 20; then
+  python3 -m radarloc_train.train "${common[@]}" --epochs 20 --lr 3e-4 --lr-min 1e-6 \
+    --warmup-steps 500 --schedule cosine --seed "${float##*-s}" --beta0 "$beta" --gamma0 "$gamma" \
+    --init "$float/best.safetensors" --out "$ft" >> "$ft.log" 2>&1
+fi
+bf=$(best_of "$ft"); bc=$(best_of "$float")
 qat=$runs/qat
+if awk -v a="$bf" -v b="$bc" 'BEGIN { exit !(a < b) }'; then
+  echo "second cycle: best validation mean $bf m against $bc m → $ft"
+  float=$ft; qat=$runs/qat-ft
+  beta=$(history_field "$float" "h[-1]['beta']"); gamma=$(history_field "$float" "h[-1]['gamma']")
+else
+  echo "second cycle: best validation mean $bf m, not below $bc m → $float"
+fi
+
+# 4. Quantization-aware training.
 if ! finished "$qat" 12; then
   python3 -m radarloc_train.train "${common[@]}" --epochs 12 --lr 1e-4 --lr-min 1e-6 \
     --warmup-steps 200 --schedule cosine --qat --fp32 --beta0 "$beta" --gamma0 "$gamma" \
     --init "$float/best.safetensors" --out "$qat" >> "$qat.log" 2>&1
 fi
-best=""; best_err=""
+best=""; best_err=""; : > "$work/qat-epochs.txt"
 for w in "$qat"/epoch-*.safetensors; do
   $R pack --weights "$w" --ranges "${w%.safetensors}.ranges.json" --out "$work/candidate.rlm" >/dev/null
   err=$($R eval --model "$work/candidate.rlm" --data "$data" --seqs "$VAL" --every 5 \
