@@ -6,23 +6,14 @@
 //! blob, on the test and on the generalization split. The same commands as
 //! `scripts/ship-v2.sh`, a few scans a traversal instead of a loop.
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
+mod common;
 
-const BIN: &str = env!("CARGO_BIN_EXE_radarloc");
+use std::path::{Path, PathBuf};
+
+use common::{ok, root};
 
 fn blob() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../fixtures/models/micro.rlm")
-}
-
-fn ok(args: &[&str]) -> String {
-    let o = Command::new(BIN).args(args).output().unwrap();
-    assert!(
-        o.status.success(),
-        "{args:?}: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    String::from_utf8_lossy(&o.stdout).into_owned()
+    root().join("fixtures/models/micro.rlm")
 }
 
 fn json(path: &Path) -> serde_json::Value {
