@@ -29,18 +29,11 @@ cargo build --release -p radarloc-host --bin radarloc
 R=target/release/radarloc
 block() { python3 scripts/page.py "$1" "$2"; }
 
-budgets_table() { # the `inspect --json` documents on stdin → the budgets table
+budgets_table() { # the `inspect --json` documents (a JSON array) on stdin → the budgets table
   python3 <(cat <<'PY'
 import json, sys
 
-dec = json.JSONDecoder()
-text, at, rows = sys.stdin.read(), 0, []
-while text[at:].strip():
-    while text[at].isspace():
-        at += 1
-    d, at = dec.raw_decode(text, at)
-    rows.append(d)
-
+rows = json.load(sys.stdin)
 
 def kib(b):
     return f"{b / 1024:.1f} KiB"
@@ -57,8 +50,18 @@ for d in rows:
 PY
 )
 }
-# Every preset's `inspect --json` document, once: the budgets and the arena tables read it.
-inspect_json=$(for p in MICRO PAPER MICRO-UNET MICRO-NOATT MICRO-RESNET; do $R inspect --preset "$p" --json; done)
+# Every preset's `inspect --json` document, once, as one JSON array: the
+# budgets and the arena tables read it.
+inspect_json=$(for p in MICRO PAPER MICRO-UNET MICRO-NOATT MICRO-RESNET; do $R inspect --preset "$p" --json; done | python3 -c '
+import json, sys
+dec, text, at, docs = json.JSONDecoder(), sys.stdin.read(), 0, []
+while text[at:].strip():
+    while text[at].isspace():
+        at += 1
+    d, at = dec.raw_decode(text, at)
+    docs.append(d)
+json.dump(docs, sys.stdout)
+')
 budgets_table <<< "$inspect_json" | block docs/results/inference.md budgets
 
 {
@@ -217,13 +220,9 @@ host_speed frontend | block docs/results/frontend.md host-speed
 # The arena each preset's plan takes against its lower bound (`inspect --json`).
 python3 -c '
 import json, sys
-dec, text, at = json.JSONDecoder(), sys.stdin.read(), 0
 print("| preset | arena (`MICRO_ARENA_BYTES`, `PAPER_ARENA_BYTES`) | lower bound (`inspect`: peak live activations) |")
 print("| --- | --- | --- |")
-while text[at:].strip():
-    while text[at].isspace():
-        at += 1
-    d, at = dec.raw_decode(text, at)
+for d in json.load(sys.stdin):
     if d["name"] not in ("MICRO", "PAPER"):
         continue
     n, a, b = d["name"], d["arena_bytes"], d["peak_live_bytes"]
