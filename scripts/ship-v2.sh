@@ -16,8 +16,9 @@
 #      cycle from 1e-3, two seeds side by side (one process per core);
 #      rule: the seed whose best epoch has the lower validation mean error
 #      goes on, from that best epoch;
-#   3b. a second cosine cycle from that best epoch (20 epochs, lr 3e-4 to
-#      1e-6); rule: it goes on if its best validation mean is lower;
+#   3b. warm restarts, at most three: another cosine cycle (20 epochs, lr
+#      3e-4 to 1e-6) from the best epoch so far; rule: a cycle goes on,
+#      and earns the next, if its best validation mean is lower;
 #   4. quantization-aware training from it (pack's int8 in the forward
 #      pass with the blob's own rounding, fp32, 12 epochs, lr 1e-4 cosine
 #      to 1e-6), loss weights from where stage 3 ended;
@@ -88,29 +89,32 @@ done
 wait
 best_of() { history_field "$1" "min(r['val']['mean_m'] for r in h)"; }
 b1=$(best_of "$runs/float-s1"); b2=$(best_of "$runs/float-s2")
-float=$runs/float-s1; awk -v a="$b2" -v b="$b1" 'BEGIN { exit !(a < b) }' && float=$runs/float-s2
+seed=1; awk -v a="$b2" -v b="$b1" 'BEGIN { exit !(a < b) }' && seed=2
+float=$runs/float-s$seed
 echo "float: seed 1 best validation mean $b1 m, seed 2 $b2 m → $float"
 beta=$(history_field "$float" "h[-1]['beta']"); gamma=$(history_field "$float" "h[-1]['gamma']")
 
-# 3b. A second cosine cycle from that seed's best epoch (the first cycle was
-#     still improving near its end): 20 epochs, lr 3e-4 to 1e-6, warmup 500,
-#     the same seed, loss weights from where the first cycle ended.
-#     rule: it goes on if its best validation mean is lower.
-ft=$runs/float-ft
-if ! finished "$ft" 20; then
-  python3 -m radarloc_train.train "${common[@]}" --epochs 20 --lr 3e-4 --lr-min 1e-6 \
-    --warmup-steps 500 --schedule cosine --seed "${float##*-s}" --beta0 "$beta" --gamma0 "$gamma" \
-    --init "$float/best.safetensors" --out "$ft" >> "$ft.log" 2>&1
-fi
-bf=$(best_of "$ft"); bc=$(best_of "$float")
+# 3b. Warm restarts: another cosine cycle from the best epoch so far
+#     (20 epochs, lr 3e-4 to 1e-6, warmup 500, the same seed, the loss
+#     weights from where the cycle before ended), at most three.
+#     rule: a cycle goes on (and earns the next) if its best validation
+#     mean is lower than the best before it.
 qat=$runs/qat
-if awk -v a="$bf" -v b="$bc" 'BEGIN { exit !(a < b) }'; then
-  echo "second cycle: best validation mean $bf m against $bc m → $ft"
-  float=$ft; qat=$runs/qat-ft
+for ft in "$runs/float-ft" "$runs/float-ft2" "$runs/float-ft3"; do
+  if ! finished "$ft" 20; then
+    python3 -m radarloc_train.train "${common[@]}" --epochs 20 --lr 3e-4 --lr-min 1e-6 \
+      --warmup-steps 500 --schedule cosine --seed "$seed" --beta0 "$beta" --gamma0 "$gamma" \
+      --init "$float/best.safetensors" --out "$ft" >> "$ft.log" 2>&1
+  fi
+  bf=$(best_of "$ft"); bc=$(best_of "$float")
+  if ! awk -v a="$bf" -v b="$bc" 'BEGIN { exit !(a < b) }'; then
+    echo "warm restart $(basename "$ft"): best validation mean $bf m, not below $bc m → $float"
+    break
+  fi
+  echo "warm restart $(basename "$ft"): best validation mean $bf m against $bc m → $ft"
+  float=$ft; qat=$runs/qat-${ft##*/float-}
   beta=$(history_field "$float" "h[-1]['beta']"); gamma=$(history_field "$float" "h[-1]['gamma']")
-else
-  echo "second cycle: best validation mean $bf m, not below $bc m → $float"
-fi
+done
 
 # 4. Quantization-aware training.
 if ! finished "$qat" 12; then
