@@ -108,16 +108,31 @@ def quantize_multiplier(real: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]
 def multiply_by_quantized_multiplier(acc: torch.Tensor, real: torch.Tensor) -> torch.Tensor:
     """TFLite `MultiplyByQuantizedMultiplier(acc, M0, shift)` on int64
     accumulators, bit for bit: `SaturatingRoundingDoublingHighMul` of
-    acc·2^left, then `RoundingDivideByPOT` by the right shift (both round
-    half away from zero)."""
+    acc·2^left, then `RoundingDivideByPOT` by the right shift.
+
+    Both in the fewest whole-tensor passes (the QAT forward's hot spot):
+    - the high multiply's `(ab + nudge) / 2^31`, truncated, with nudge 2^30
+      or 1 − 2^30 by the sign of ab, is ⌊(ab + 2^30) / 2^31⌋ for every ab
+      (for ab < 0 truncation is the ceiling, and ⌈n/D⌉ = ⌊(n + D − 1)/D⌋);
+      it never saturates, M0 being positive;
+    - the divide's `(x >> r) + ((x & mask) > (mask >> 1) + (x < 0))` is
+      ⌊(x + h − [x < 0]) / 2^r⌋ with h = 2^(r−1) for r ≥ 1 (half away from
+      zero), and x itself for r = 0.
+    `tests/test_train.py` checks it against the reference's scalar steps."""
     m0, shift = quantize_multiplier(real)
     left, right = shift.clamp_min(0), (-shift).clamp_min(0)
-    ab = (acc << left) * m0
-    nudge = torch.where(ab >= 0, 1 << 30, 1 - (1 << 30))
-    x = torch.div(ab + nudge, 1 << 31, rounding_mode="trunc")
-    mask = (torch.ones_like(right) << right) - 1
-    threshold = (mask >> 1) + (x < 0).long()
-    return (x >> right) + ((x & mask) > threshold).long()
+    if bool((left > 0).any()):
+        acc = acc << left
+    x = acc * m0
+    x += 1 << 30
+    x >>= 31
+    # −1 (all bits) where x < 0 and r ≥ 1, else 0: x >> 63 is the sign.
+    down = x >> 63
+    down &= torch.where(right > 0, -1, 0)
+    x += down
+    x += (torch.ones_like(right) << right) >> 1
+    x >>= right
+    return x
 
 
 def tflite_requantize_real(v: torch.Tensor, multiplier: torch.Tensor) -> torch.Tensor:

@@ -401,6 +401,41 @@ class QuantizationAware(unittest.TestCase):
         self.assertLess((p - p_float).abs().max().item(), 0.5 * p_float.abs().max().item() + 1e-3)
 
 
+def tflite_mbqm_scalar(acc: int, m0: int, shift: int) -> int:
+    """TFLite's MultiplyByQuantizedMultiplier as its C reads, one int at a
+    time (gemmlowp's SaturatingRoundingDoublingHighMul, C's truncating
+    division, RoundingDivideByPOT): the oracle of the tensor version."""
+    left, right = max(shift, 0), max(-shift, 0)
+    a, b = acc * (1 << left), m0
+    if a == b == -(1 << 31):
+        x = (1 << 31) - 1
+    else:
+        ab = a * b
+        nudge = (1 << 30) if ab >= 0 else 1 - (1 << 30)
+        n = ab + nudge
+        x = abs(n) // (1 << 31) * (1 if n >= 0 else -1)  # C truncates
+    mask = (1 << right) - 1
+    remainder, threshold = x & mask, (mask >> 1) + (1 if x < 0 else 0)
+    return (x >> right) + (1 if remainder > threshold else 0)
+
+
+class Requantization(unittest.TestCase):
+    def test_multiply_by_quantized_multiplier_is_tflites(self):
+        g = torch.Generator().manual_seed(3)
+        # Multipliers from 2^-30 to 4 (left shifts too), exact powers of
+        # two among them (every rounding a tie somewhere).
+        real = torch.exp(torch.empty(1, 24, 1, 1, dtype=torch.float64).uniform_(-21, 1.4, generator=g))
+        real[0, :6, 0, 0] = torch.tensor([1.0, 0.5, 2.0**-7, 2.0**-13, 2.0, 0.75], dtype=torch.float64)
+        acc = torch.randint(-(1 << 24), 1 << 24, (2, 24, 5, 5), generator=g, dtype=torch.int64)
+        acc[0, :, 0, :] = torch.arange(-2, 3)  # ±½-ish values where the ties are
+        acc[1, :, 0, :] = torch.tensor([-(1 << 23), -(1 << 12), 1 << 12, (1 << 23) - 1, 0])
+        got = qat.multiply_by_quantized_multiplier(acc, real)
+        m0, shift = qat.quantize_multiplier(real)
+        for n, c, i, j in np.ndindex(*acc.shape):
+            want = tflite_mbqm_scalar(int(acc[n, c, i, j]), int(m0[0, c, 0, 0]), int(shift[0, c, 0, 0]))
+            self.assertEqual(int(got[n, c, i, j]), want, (n, c, i, j, float(real[0, c, 0, 0])))
+
+
 class DataParallel(unittest.TestCase):
     def test_two_process_gloo_run(self):
         d = Fixture.get()
