@@ -88,8 +88,10 @@ for seed in 1 2; do
 done
 wait
 best_of() { history_field "$1" "min(r['val']['mean_m'] for r in h)"; }
+# Every rule's comparison: is validation error $1 lower than $2?
+lower() { awk -v a="$1" -v b="$2" 'BEGIN { exit !(a < b) }'; }
 b1=$(best_of "$runs/float-s1"); b2=$(best_of "$runs/float-s2")
-seed=1; awk -v a="$b2" -v b="$b1" 'BEGIN { exit !(a < b) }' && seed=2
+seed=1; lower "$b2" "$b1" && seed=2
 float=$runs/float-s$seed
 echo "float: seed 1 best validation mean $b1 m, seed 2 $b2 m → $float"
 beta=$(history_field "$float" "h[-1]['beta']"); gamma=$(history_field "$float" "h[-1]['gamma']")
@@ -107,7 +109,7 @@ for ft in "$runs/float-ft" "$runs/float-ft2" "$runs/float-ft3"; do
       --init "$float/best.safetensors" --out "$ft" >> "$ft.log" 2>&1
   fi
   bf=$(best_of "$ft"); bc=$(best_of "$float")
-  if ! awk -v a="$bf" -v b="$bc" 'BEGIN { exit !(a < b) }'; then
+  if ! lower "$bf" "$bc"; then
     echo "warm restart $(basename "$ft"): best validation mean $bf m, not below $bc m → $float"
     break
   fi
@@ -128,7 +130,7 @@ for w in "$qat"/epoch-*.safetensors; do
   err=$($R eval --model "$work/candidate.rlm" --data "$data" --seqs "$VAL" --every 5 \
         | awk -F'|' '$2 ~ /^ all / { split($6, a, " "); print a[1] }')
   echo "$(basename "$w"): int8 mean translation error on the validation traversal $err m" | tee -a "$work/qat-epochs.txt"
-  if [ -z "$best" ] || awk -v a="$err" -v b="$best_err" 'BEGIN { exit !(a < b) }'; then best=$w; best_err=$err; fi
+  if [ -z "$best" ] || lower "$err" "$best_err"; then best=$w; best_err=$err; fi
 done
 echo "shipping $best ($best_err m on the validation traversal)" | tee -a "$work/qat-epochs.txt"
 
