@@ -2,7 +2,7 @@
 # one stage and records its wall time; the table prints when the script
 # exits, after a failure too (then naming the stage that failed), so a CI
 # log always ends with where the minutes went, and with the disk left free
-# after each stage (a run's target dirs reach ~12 GB; a full disk once
+# after each stage (a fresh clone holds ~9 GB after a whole run; a full disk once
 # failed CI in the middle of a build).
 _step_rows=()
 _step_now=""
